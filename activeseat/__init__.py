@@ -1,0 +1,1 @@
+"""Command line and end-to-end pipeline of the activeseat workbench."""

@@ -1,0 +1,7 @@
+"""Allow ``python -m activeseat``."""
+
+import sys
+
+from activeseat.cli import main
+
+sys.exit(main())

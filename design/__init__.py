@@ -1,0 +1,1 @@
+"""Plants, controllers, the benchmark harness, export and the runtime loop."""

@@ -1,0 +1,29 @@
+"""Where the shipped data files (the repository's ``datasets/`` folder) are on this machine."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fitting.errors import InputError
+
+_PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def datasets_dir() -> Path:
+    """Return the folder of shipped data files.
+
+    A wheel carries ``datasets/`` inside this package as ``_shipped_datasets`` (pyproject.toml);
+    a source checkout or an editable install uses the repository's ``datasets/`` folder.
+    """
+    for candidate in (_PACKAGE_DIR / "_shipped_datasets", _PACKAGE_DIR.parent / "datasets"):
+        if candidate.is_dir():
+            return candidate
+    raise InputError("shipped datasets not found: reinstall activeseat (pip install .)")
+
+
+def dataset_path(name: str) -> Path:
+    """Return the path of one shipped data file, e.g. ``dataset_path("table_3_1_vertical.csv")``."""
+    path = datasets_dir() / name
+    if not path.is_file():
+        raise InputError(f"shipped dataset {name!r} not found in {datasets_dir()}")
+    return path

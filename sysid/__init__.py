@@ -1,0 +1,1 @@
+"""Seat measurements, spectra and primary/secondary path identification."""
