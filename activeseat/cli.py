@@ -20,7 +20,7 @@ EXIT_BAD_INPUT = 2
 class _OneLineParser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line and exit with code 2."""
 
-    def error(self, message: str) -> None:  # noqa: D102 - argparse's own hook
+    def error(self, message: str) -> None:
         raise InputError(f"{self.prog}: {message}")
 
 
