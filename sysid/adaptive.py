@@ -1,0 +1,309 @@
+"""On-line path identification kernels (thesis sections 7.4-7.5): time-domain LMS and FBLMS.
+
+Both algorithms are numba ``@njit(cache=True)`` kernels that keep ALL their state in one flat
+float64 array (mutated in place) and their constants in another, so that a controller kernel can
+embed them and a C99 port can mirror the layout. One sample goes in per call:
+``x`` is the identification input (the auxiliary white noise v(n) of eq. 7.27-7.30, or the
+actuator command), ``d`` the measured output (the error sensor e(n)); the return value is the
+modelling error ``e'(n) = d(n) - s_hat(n) * x(n)`` (eq. 7.27), computed with the weights that
+are current at that sample. The whole-record drivers ``lms_identify`` / ``fblms_identify`` loop
+over exactly the same push kernels.
+
+LMS (eq. 7.30, with optional leakage)
+    ``params`` (``LMS_NPARAMS`` = 3): [0] L taps, [1] mu (step), [2] gamma (leakage; the weights
+    are scaled by 1 - mu gamma before each update, 0 = plain LMS).
+    ``state`` (``4 + 3 L``): [0] p, the write index of the input ring (0..L-1); [1] samples
+    seen; [2] diverged flag (1 once |e'| exceeded ``DIVERGED_LEVEL`` or became NaN: from then on
+    the weights are frozen); [3] last e'; [4 : 4+L] weights w[0..L-1] (w[0] multiplies x(n));
+    [4+L : 4+3L] input ring stored twice (x written at p and p+L) so that
+    ring[p : p+L] = [x(n), x(n-1), ..., x(n-L+1)] is contiguous.
+    Stability (eq. 7.21): 0 < mu < 2 / (L P_x); ``lms_identify`` takes the normalised step
+    mu_bar = mu L P_x.
+
+FBLMS (eq. 7.31-7.35, constrained, overlap-save with 50 % overlap, block length = L)
+    ``params`` (``FBLMS_NPARAMS`` = 5): [0] L taps, [1] mu0 (dimensionless), [2] beta (power
+    smoothing, eq. 7.35), [3] c (weight of the error power in the normalisation), [4] eps (small
+    absolute power floor).
+    ``state`` (``4 + 4 L + 2 (L+1)``): [0] pos, samples collected in the current block
+    (0..L-1); [1] blocks completed; [2] diverged flag; [3] last e'; [4 : 4+L] time-domain
+    weights; [4+L : 4+3L] the last 2L inputs in time order (previous block, then the current
+    one); [4+3L : 4+4L] the modelling errors of the current block; [4+4L : 5+5L] P_x,i, the
+    smoothed input power per bin i = 0..L; [5+5L : 6+6L] P_e,i, the smoothed error power.
+    At the end of each block (N = 2L point real FFTs, bins i = 0..L):
+    X = FFT[x(kL-L) .. x(kL+L-1)] (eq. 7.33), E = FFT[0 .. 0, e'(kL) .. e'(kL+L-1)],
+    P_x,i <- beta P_x,i + (1-beta) |X_i|^2, P_e,i <- beta P_e,i + (1-beta) |E_i|^2
+    (both set to the block's own value on the first block),
+    mu_i = mu0 / (P_x,i + c P_e,i + eps), and the constrained gradient
+    w <- w + first L samples of IFFT[mu_i conj(X_i) E_i] (eq. 7.32: the last L gradient samples
+    are discarded, i.e. FFT[[w; 0]] is the frequency-domain weight vector of eq. 7.31).
+    The thesis's eq. 7.34 normalises by the error power alone (mu0 / P_e,i); taken literally
+    that step grows without bound as the error falls to the noise floor and diverges. Here the
+    input power keeps the standard FBLMS normalisation and c P_e,i keeps the thesis's intent:
+    a smaller step in the bins that carry uncancelled vibration. With white input of variance
+    s2, |X_i|^2 ~ 2 L s2, so with c = 0 the update equals block LMS with mu = mu0 / (2 L s2),
+    i.e. a normalised LMS step mu_bar = mu0 / 2.
+    The model output inside a block is computed sample by sample with that block's (fixed)
+    weights, which is exactly the overlap-save output of the block but available without the
+    block delay; only the adaptation uses the FFTs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from fitting.errors import InputError
+
+LMS_NPARAMS = 3
+FBLMS_NPARAMS = 5
+DIVERGED_LEVEL = 1e100
+_HEADER = 4
+
+
+# ----------------------------------------------------------------------------- LMS
+def lms_new_params(taps: int, mu: float, leakage: float = 0.0) -> np.ndarray:
+    """Return the LMS constants [L, mu, gamma] (layout in the module docstring)."""
+    return np.array([float(taps), float(mu), float(leakage)])
+
+
+def lms_new_state(taps: int) -> np.ndarray:
+    """Return a zeroed LMS state of length 4 + 3 ``taps`` (zero weights, empty input ring)."""
+    return np.zeros(_HEADER + 3 * int(taps))
+
+
+@numba.njit(cache=True, fastmath=False)
+def lms_push(state, params, x, d):
+    """Push one sample into the time-domain LMS identifier; return e' = d - s_hat * x."""
+    n_taps = int(params[0])
+    mu = params[1]
+    shrink = 1.0 - mu * params[2]
+    w0 = _HEADER
+    r0 = _HEADER + n_taps
+    p = int(state[0]) - 1
+    if p < 0:
+        p = n_taps - 1
+    state[0] = p
+    state[r0 + p] = x
+    state[r0 + p + n_taps] = x
+    y = 0.0
+    for j in range(n_taps):
+        y += state[w0 + j] * state[r0 + p + j]
+    e = d - y
+    state[1] += 1.0
+    state[3] = e
+    if state[2] != 0.0:
+        return e
+    if not abs(e) < DIVERGED_LEVEL:
+        state[2] = 1.0
+        return e
+    g = mu * e
+    if shrink != 1.0:
+        for j in range(n_taps):
+            state[w0 + j] = shrink * state[w0 + j] + g * state[r0 + p + j]
+    else:
+        for j in range(n_taps):
+            state[w0 + j] += g * state[r0 + p + j]
+    return e
+
+
+@numba.njit(cache=True)
+def lms_taps(state, params):
+    """Return a copy of the LMS weights (the FIR estimate s_hat, taps[0] multiplies x(n))."""
+    n_taps = int(params[0])
+    return state[_HEADER : _HEADER + n_taps].copy()
+
+
+@numba.njit(cache=True)
+def lms_run(state, params, x, d):
+    """Push whole arrays through ``lms_push``; return the modelling errors e'."""
+    out = np.empty(x.size)
+    for n in range(x.size):
+        out[n] = lms_push(state, params, x[n], d[n])
+    return out
+
+
+# --------------------------------------------------------------------------- FBLMS
+def fblms_new_params(
+    taps: int, mu0: float, beta: float = 0.9, c: float = 0.0, eps: float = 1e-12
+) -> np.ndarray:
+    """Return the FBLMS constants [L, mu0, beta, c, eps] (layout in the module docstring)."""
+    return np.array([float(taps), float(mu0), float(beta), float(c), float(eps)])
+
+
+def fblms_new_state(taps: int) -> np.ndarray:
+    """Return a zeroed FBLMS state of length 4 + 4 ``taps`` + 2 (``taps`` + 1)."""
+    n_taps = int(taps)
+    return np.zeros(_HEADER + 4 * n_taps + 2 * (n_taps + 1))
+
+
+@numba.njit(cache=True)
+def _fblms_update(state, params):
+    n_taps = int(params[0])
+    mu0 = params[1]
+    beta = params[2]
+    c = params[3]
+    eps = params[4]
+    w0 = _HEADER
+    x0 = w0 + n_taps
+    e0 = x0 + 2 * n_taps
+    px0 = e0 + n_taps
+    pe0 = px0 + n_taps + 1
+    big_x = np.fft.rfft(state[x0 : x0 + 2 * n_taps])
+    epad = np.zeros(2 * n_taps)
+    epad[n_taps:] = state[e0 : e0 + n_taps]
+    big_e = np.fft.rfft(epad)
+    first = state[1] == 0.0
+    for i in range(n_taps + 1):
+        xr = big_x[i].real
+        xi = big_x[i].imag
+        er = big_e[i].real
+        ei = big_e[i].imag
+        px = xr * xr + xi * xi
+        pe = er * er + ei * ei
+        if first:
+            state[px0 + i] = px
+            state[pe0 + i] = pe
+        else:
+            state[px0 + i] = beta * state[px0 + i] + (1.0 - beta) * px
+            state[pe0 + i] = beta * state[pe0 + i] + (1.0 - beta) * pe
+        mu_i = mu0 / (state[px0 + i] + c * state[pe0 + i] + eps)
+        big_e[i] = mu_i * (xr - 1j * xi) * big_e[i]
+    grad = np.fft.irfft(big_e, 2 * n_taps)
+    for j in range(n_taps):
+        state[w0 + j] += grad[j]
+        state[x0 + j] = state[x0 + n_taps + j]
+    state[1] += 1.0
+
+
+@numba.njit(cache=True)
+def fblms_push(state, params, x, d):
+    """Push one sample into the FBLMS identifier; return e' = d - s_hat * x.
+
+    The weights change only when a block of L samples completes (then the FFT update runs).
+    """
+    n_taps = int(params[0])
+    w0 = _HEADER
+    x0 = w0 + n_taps
+    e0 = x0 + 2 * n_taps
+    pos = int(state[0])
+    cur = x0 + n_taps + pos
+    state[cur] = x
+    y = 0.0
+    for j in range(n_taps):
+        y += state[w0 + j] * state[cur - j]
+    e = d - y
+    state[3] = e
+    if state[2] == 0.0 and not abs(e) < DIVERGED_LEVEL:
+        state[2] = 1.0
+    state[e0 + pos] = e
+    pos += 1
+    if pos == n_taps:
+        pos = 0
+        if state[2] == 0.0:
+            _fblms_update(state, params)
+        else:
+            for j in range(n_taps):
+                state[x0 + j] = state[x0 + n_taps + j]
+    state[0] = pos
+    return e
+
+
+@numba.njit(cache=True)
+def fblms_taps(state, params):
+    """Return a copy of the FBLMS time-domain weights (the FIR estimate s_hat)."""
+    n_taps = int(params[0])
+    return state[_HEADER : _HEADER + n_taps].copy()
+
+
+@numba.njit(cache=True)
+def fblms_run(state, params, x, d):
+    """Push whole arrays through ``fblms_push``; return the modelling errors e'."""
+    out = np.empty(x.size)
+    for n in range(x.size):
+        out[n] = fblms_push(state, params, x[n], d[n])
+    return out
+
+
+# ------------------------------------------------------------------ whole-record drivers
+@dataclass(frozen=True)
+class AdaptiveResult:
+    """Outcome of an adaptive identification over a whole record.
+
+    ``taps`` the final FIR estimate, ``error`` the modelling error e'(n) sample by sample,
+    ``params`` the constants used (layout in the module docstring).
+    """
+
+    method: str
+    taps: np.ndarray
+    error: np.ndarray
+    params: np.ndarray
+
+
+def _check_record(x: np.ndarray, d: np.ndarray, taps: int) -> tuple[np.ndarray, np.ndarray]:
+    x = np.ascontiguousarray(x, dtype=float)
+    d = np.ascontiguousarray(d, dtype=float)
+    if x.ndim != 1 or x.shape != d.shape:
+        raise InputError(f"input and output must be 1-D of equal length, got {x.shape}, {d.shape}")
+    if taps < 1:
+        raise InputError(f"--taps must be at least 1, got {taps}")
+    if x.size < 2 * taps:
+        raise InputError(f"record has {x.size} samples, fewer than 2 x taps ({2 * taps})")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(d))):
+        raise InputError("input or output contains NaN or infinity")
+    if not np.any(x):
+        raise InputError("identification input is all zero")
+    return x, d
+
+
+def _check_converged(name: str, setting: str, w: np.ndarray, e: np.ndarray, d: np.ndarray) -> None:
+    tail = e[-max(e.size // 10, 1) :]
+    scale = np.sqrt(np.mean(d**2)) + 1e-300
+    if (
+        not np.all(np.isfinite(w))
+        or not np.all(np.isfinite(tail))
+        or np.sqrt(np.mean(tail**2)) > 10.0 * scale
+    ):
+        raise InputError(f"{name}: step size {setting} diverges (the modelling error blew up)")
+
+
+def lms_identify(
+    x: np.ndarray, d: np.ndarray, taps: int, mu_bar: float = 0.05, leakage: float = 0.0
+) -> AdaptiveResult:
+    """Identify an FIR path by time-domain LMS over a whole record (eq. 7.30).
+
+    ``mu_bar`` is the normalised step: mu = mu_bar / (L P_x) with P_x the mean input power
+    (stable for 0 < mu_bar < 2, eq. 7.21). Raises InputError if the identification diverges.
+    """
+    x, d = _check_record(x, d, taps)
+    power = float(np.mean(x**2))
+    params = lms_new_params(taps, mu_bar / (taps * power), leakage)
+    state = lms_new_state(taps)
+    e = lms_run(state, params, x, d)
+    w = lms_taps(state, params)
+    _check_converged("lms", f"mu_bar={mu_bar:g}", w, e, d)
+    return AdaptiveResult("lms", w, e, params)
+
+
+def fblms_identify(
+    x: np.ndarray,
+    d: np.ndarray,
+    taps: int,
+    mu0: float = 0.1,
+    beta: float = 0.9,
+    c: float = 0.0,
+    eps: float = 1e-12,
+) -> AdaptiveResult:
+    """Identify an FIR path by constrained FBLMS over a whole record (eq. 7.31-7.35).
+
+    ``mu0`` the dimensionless step (mu_i = mu0 / (P_x,i + c P_e,i + eps)); with c = 0 it equals
+    normalised LMS with mu_bar = mu0 / 2. Raises InputError if the identification diverges.
+    """
+    x, d = _check_record(x, d, taps)
+    params = fblms_new_params(taps, mu0, beta, c, eps)
+    state = fblms_new_state(taps)
+    e = fblms_run(state, params, x, d)
+    w = fblms_taps(state, params)
+    _check_converged("fblms", f"mu0={mu0:g}", w, e, d)
+    return AdaptiveResult("fblms", w, e, params)
