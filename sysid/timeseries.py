@@ -1,0 +1,176 @@
+"""Rig recordings: CSV time series with a ``time_s`` column and one column per channel.
+
+File format (read and written here)::
+
+    # units: time_s=s, base_accel=m/s^2, seat_pan=m/s^2, u=N
+    time_s,base_accel,seat_pan,u
+    0,0.0123,0.0101,0.5
+    0.001,...
+
+- The first line MAY be a ``# units:`` comment giving ``name=unit`` pairs separated by commas;
+  channels without a unit there get ``""``. No other comment lines are allowed.
+- ``time_s`` (seconds) is required exactly once; every other column is a channel of floats.
+- Sampling must be uniform: every time step within 0.1 % of the median step; the sampling rate
+  is 1 / (median step).
+- Every value must be finite (NaN or infinity is refused with the file, column and row).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from fitting.errors import InputError
+from fitting.files import atomic_write_text
+
+UNIFORM_TOLERANCE = 1e-3
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A uniformly sampled multi-channel recording.
+
+    ``time_s`` (n,), ``fs_hz`` the sampling rate, ``channels`` name -> (n,) array,
+    ``units`` name -> unit string (``""`` when unknown), ``path`` the file it came from.
+    """
+
+    time_s: np.ndarray
+    fs_hz: float
+    channels: dict[str, np.ndarray]
+    units: dict[str, str] = field(default_factory=dict)
+    path: str = ""
+
+    def channel(self, name: str) -> np.ndarray:
+        """Return one channel; an unknown name is an InputError listing the known ones."""
+        if name not in self.channels:
+            known = ", ".join(self.channels) or "none"
+            raise InputError(f"{self.path}: channel {name!r} is not in the file (has: {known})")
+        return self.channels[name]
+
+
+def _parse_units(line: str, path: str) -> dict[str, str]:
+    units = {}
+    body = line.split(":", 1)[1] if ":" in line else ""
+    for item in body.split(","):
+        item = item.strip()
+        if not item:
+            continue
+        if "=" not in item:
+            raise InputError(f"{path}: units header entry {item!r} is not name=unit")
+        name, unit = item.split("=", 1)
+        units[name.strip()] = unit.strip()
+    return units
+
+
+def read_recording(path: str | os.PathLike) -> Recording:
+    """Read a recording CSV (format in the module docstring); every problem is an InputError."""
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{name}: file not found") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{name}: not a text CSV file") from None
+    lines = text.splitlines()
+    units: dict[str, str] = {}
+    if lines and lines[0].lstrip().startswith("#"):
+        if not lines[0].lstrip("# ").lower().startswith("units:"):
+            raise InputError(f"{name}: the only comment allowed is a first '# units:' line")
+        units = _parse_units(lines[0], name)
+        lines = lines[1:]
+    rows = list(csv.reader(lines))
+    if not rows or not rows[0]:
+        raise InputError(f"{name}: empty file (no header)")
+    header = [h.strip() for h in rows[0]]
+    if header.count("time_s") == 0:
+        raise InputError(f"{name}: column 'time_s' is missing")
+    duplicated = sorted({h for h in header if header.count(h) > 1})
+    if duplicated:
+        raise InputError(f"{name}: column {duplicated[0]!r} appears more than once")
+    if any(not h for h in header):
+        raise InputError(f"{name}: a column has an empty name")
+    body = rows[1:]
+    if len(body) < 2:
+        raise InputError(f"{name}: needs at least 2 samples, has {len(body)}")
+    try:
+        data = np.array(body, dtype=float)
+    except ValueError:
+        for i, row in enumerate(body, start=2):
+            if len(row) != len(header):
+                raise InputError(
+                    f"{name}: row {i} has {len(row)} values, header has {len(header)}"
+                ) from None
+            for h, value in zip(header, row, strict=True):
+                try:
+                    float(value)
+                except ValueError:
+                    raise InputError(
+                        f"{name}: column {h!r} row {i}: {value!r} is not a number"
+                    ) from None
+        raise
+    if data.ndim != 2 or data.shape[1] != len(header):
+        raise InputError(f"{name}: rows do not all have {len(header)} values")
+    bad = ~np.isfinite(data)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise InputError(f"{name}: column {header[col]!r} row {row + 2} is NaN or infinite")
+    columns = {h: data[:, i].copy() for i, h in enumerate(header)}
+    time_s = columns.pop("time_s")
+    steps = np.diff(time_s)
+    step = float(np.median(steps))
+    if not step > 0:
+        raise InputError(f"{name}: time_s does not increase")
+    worst = int(np.argmax(np.abs(steps - step)))
+    if abs(steps[worst] - step) > UNIFORM_TOLERANCE * step:
+        raise InputError(
+            f"{name}: non-uniform sampling: time_s step {steps[worst]:g} s at row {worst + 3}"
+            f" differs from the median step {step:g} s"
+        )
+    if not columns:
+        raise InputError(f"{name}: no channel columns besides time_s")
+    unit_map = {h: units.get(h, "") for h in columns}
+    # Rate from the whole span, rounded to 9 significant digits (the file's time resolution).
+    fs_hz = float(f"{(time_s.size - 1) / (time_s[-1] - time_s[0]):.9g}")
+    return Recording(time_s, fs_hz, columns, unit_map, name)
+
+
+def write_recording(
+    path: str | os.PathLike,
+    fs_hz: float,
+    channels: dict[str, np.ndarray],
+    units: dict[str, str] | None = None,
+    digits: int = 6,
+) -> Path:
+    """Write channels sampled at ``fs_hz`` as a recording CSV (atomic), ``digits`` significant.
+
+    ``time_s`` = n / fs_hz is added as the first column; ``units`` goes to the ``# units:``
+    header. Raises InputError for unequal lengths, non-finite values or bad names.
+    """
+    if not (np.isfinite(fs_hz) and fs_hz > 0):
+        raise InputError(f"sampling rate must be positive, got {fs_hz}")
+    if not channels:
+        raise InputError("no channels to write")
+    names = list(channels)
+    for n in names:
+        if n == "time_s" or not n or any(ch in n for ch in ",#=\n"):
+            raise InputError(f"bad channel name {n!r}")
+    arrays = [np.asarray(channels[n], dtype=float).ravel() for n in names]
+    length = arrays[0].size
+    if any(a.size != length for a in arrays) or length < 2:
+        raise InputError("channels must have equal lengths of at least 2 samples")
+    if not all(np.all(np.isfinite(a)) for a in arrays):
+        raise InputError("refusing to write NaN or infinite samples")
+    time_s = np.arange(length) / fs_hz
+    buffer = io.StringIO()
+    unit_map = {"time_s": "s", **(units or {})}
+    buffer.write("# units: " + ", ".join(f"{k}={v}" for k, v in unit_map.items()) + "\n")
+    buffer.write(",".join(["time_s", *names]) + "\n")
+    table = np.column_stack([time_s, *arrays])
+    fmt = ["%.10g"] + [f"%.{digits}g"] * len(names)
+    np.savetxt(buffer, table, delimiter=",", fmt=fmt)
+    return atomic_write_text(path, buffer.getvalue())
