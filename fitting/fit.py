@@ -1,0 +1,473 @@
+"""Fits of model parameters to measured responses as nonlinear programmes in CasADi/IPOPT.
+
+The decision variables are the logarithms of the parameters (bounds become box bounds on them);
+every derivative is exact (CasADi automatic differentiation, IPOPT with the exact Hessian).
+The response at each frequency is the solution of the real form of the complex linear system
+of :mod:`fitting.models`, so one symbolic expression covers every model.
+
+Phase branch cut: a model phase is computed as ``ref + atan2(Im(H e^{-j ref}), Re(H e^{-j ref}))``
+with ``ref`` the aligned unwrapped phase (see :func:`fitting.gof.aligned_phase_deg`) at the
+current iterate, a constant of the NLP. After each solve ``ref`` is recomputed at the solution
+and the NLP re-solved until the phases (i.e. their 360-degree offsets) stop changing. The GOF
+that is reported is always recomputed with :func:`fitting.gof.gof_table`, not taken from the NLP.
+
+Objectives: ``mean`` maximises the (weighted) mean GOF of the curves present; ``dominate``
+maximises it subject to every GOF being at least the reference value (Table 3.5 by default).
+GOF is smooth away from a zero residual, so it is maximised directly.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from fitting.data import FUNCTIONS, ResponseData
+from fitting.errors import InputError
+from fitting.gof import aligned_phase_deg, gof_table, mean_gof
+from fitting.models import Bound, ModelSpec, assemble, frequency_response, reference_gof
+
+IPOPT_OPTIONS = {
+    "ipopt.print_level": 0,
+    "print_time": False,
+    "ipopt.sb": "yes",
+    "ipopt.max_iter": 400,
+    "ipopt.tol": 1e-9,
+    "ipopt.acceptable_tol": 1e-6,
+}
+#: Margin (GOF fraction) by which a ``dominate`` fit must exceed each reference value.
+DOMINATE_MARGIN = 1e-5
+MAX_PHASE_ROUNDS = 6
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Result of a fit (parameters in SI units, GOF as fractions)."""
+
+    model: str
+    mode: str
+    objective: str
+    parameters: dict[str, float]
+    standard_errors: dict[str, float]
+    correlations: dict[str, dict[str, float]]
+    flags: dict[str, list[str]]
+    gof: dict[str, float | None]
+    mean_gof: float
+    solver: dict
+    reference_gof: dict[str, float | None] | None = None
+    per_function: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def to_json(self, data_path: str, data_sha256: str) -> dict:
+        """The FIT.json payload."""
+        payload = {
+            "model": self.model,
+            "mode": self.mode,
+            "objective": self.objective,
+            "parameters": self.parameters,
+            "standard_errors": self.standard_errors,
+            "correlations": self.correlations,
+            "flags": self.flags,
+            "gof": self.gof,
+            "mean_gof": self.mean_gof,
+            "solver": self.solver,
+            "data": {"path": data_path, "sha256": data_sha256},
+        }
+        if self.reference_gof is not None:
+            payload["reference_gof"] = self.reference_gof
+        if self.per_function:
+            payload["per_function_parameters"] = self.per_function
+        return payload
+
+
+# ----------------------------------------------------------------------------- the NLP
+
+
+class _Problem:
+    """Symbolic residuals and GOFs of one model on one dataset, built once, reused per start."""
+
+    def __init__(self, spec: ModelSpec, data: ResponseData, bounds: Mapping[str, Bound]):
+        self.spec = spec
+        self.data = data
+        self.names = spec.parameter_names
+        self.bounds = bounds
+        self.keys = data.keys
+        self.phase_keys = tuple(k for k in self.keys if k.endswith("phase"))
+        n = len(self.names)
+        nf = data.frequency_hz.size
+        u = ca.SX.sym("u", n)
+        values = {name: ca.exp(u[i]) for i, name in enumerate(self.names)}
+        parts = assemble(spec, values, zero=ca.SX(0))
+        w = ca.SX.sym("w")
+        single = ca.Function("response", [u, w], [_response_real(parts, w)])
+        stacked = single.map(nf)(u, ca.DM(2 * np.pi * data.frequency_hz).T)  # 6 x nf
+        ref = ca.SX.sym("ref", len(self.phase_keys), nf)
+        rows = {"stht": 0, "dpmi": 2, "apm": 4}
+        gofs, residuals = [], []
+        for key in self.keys:
+            function, part = key.split("_")
+            re, im = stacked[rows[function], :], stacked[rows[function] + 1, :]
+            if part == "mag":
+                computed = ca.sqrt(re**2 + im**2)
+            else:
+                r = ref[self.phase_keys.index(key), :]
+                rr = ca.cos(np.pi / 180 * r)
+                ri = ca.sin(np.pi / 180 * r)
+                # H * exp(-j ref): its angle is the model phase relative to ref
+                computed = r + 180 / np.pi * ca.atan2(im * rr - re * ri, re * rr + im * ri)
+            measured = data.curves[key]
+            scale = abs(float(np.mean(measured))) * np.sqrt(nf - 2)
+            residual = (ca.DM(measured).T - computed) / scale
+            residuals.append(residual.T)
+            gofs.append(1 - ca.sqrt(ca.sumsqr(residual)))
+        self.u, self.ref = u, ref
+        self.gof_expr = ca.vertcat(*gofs)
+        self.residual_expr = ca.vertcat(*residuals)
+        self.lbx = np.log([bounds[nm].lower for nm in self.names])
+        self.ubx = np.log([bounds[nm].upper for nm in self.names])
+        self._solvers: dict = {}
+        self.residual_jacobian = ca.Function(
+            "residual_jacobian", [u, ref], [self.residual_expr, ca.jacobian(self.residual_expr, u)]
+        )
+
+    def solver(self, selection: tuple[str, ...], weights: tuple[float, ...], constrained: bool):
+        """IPOPT solver maximising the weighted mean GOF of ``selection`` (cached)."""
+        key = (selection, weights, constrained)
+        if key not in self._solvers:
+            index = [self.keys.index(k) for k in selection]
+            wv = np.asarray(weights) / np.sum(weights)
+            objective = -ca.dot(ca.DM(wv), self.gof_expr[index])
+            nlp = {"x": self.u, "p": ca.vec(self.ref), "f": objective}
+            if constrained:
+                nlp["g"] = self.gof_expr
+            self._solvers[key] = ca.nlpsol("fit", "ipopt", nlp, IPOPT_OPTIONS)
+        return self._solvers[key]
+
+    def parameters(self, x: np.ndarray) -> dict[str, float]:
+        return {name: float(np.exp(v)) for name, v in zip(self.names, x, strict=True)}
+
+    def reference_phases(self, x: np.ndarray) -> np.ndarray:
+        """Aligned unwrapped model phases (deg) at ``x``, one row per phase key."""
+        response = frequency_response(self.spec, self.parameters(x), self.data.frequency_hz)
+        rows = [
+            aligned_phase_deg(response[k.split("_")[0]], self.data.curves[k])
+            for k in self.phase_keys
+        ]
+        return np.array(rows).reshape(len(self.phase_keys), self.data.frequency_hz.size)
+
+    def solve(
+        self, x0: np.ndarray, selection, weights, lbg: np.ndarray | None = None
+    ) -> tuple[np.ndarray, dict]:
+        """Solve from ``x0``, re-solving while the phase offsets change; return x and stats."""
+        solver = self.solver(tuple(selection), tuple(weights), lbg is not None)
+        x = np.clip(np.asarray(x0, dtype=float), self.lbx, self.ubx)
+        iterations, status = 0, "not run"
+        for _ in range(MAX_PHASE_ROUNDS):
+            ref = self.reference_phases(x)
+            args = {"x0": x, "p": ref.ravel(order="F"), "lbx": self.lbx, "ubx": self.ubx}
+            if lbg is not None:
+                args["lbg"] = lbg
+                args["ubg"] = np.inf
+            solution = solver(**args)
+            stats = solver.stats()
+            iterations += int(stats.get("iter_count", 0))
+            status = str(stats.get("return_status", "unknown"))
+            x = np.asarray(solution["x"]).ravel()
+            if self._phases_agree(x, ref):
+                break
+        return x, {"status": status, "iterations": iterations, "success": stats["success"]}
+
+    def _phases_agree(self, x: np.ndarray, ref: np.ndarray) -> bool:
+        """True when the NLP's phases at ``x`` (relative to ``ref``) equal the aligned ones."""
+        if not self.phase_keys:
+            return True
+        response = frequency_response(self.spec, self.parameters(x), self.data.frequency_hz)
+        for row, key in enumerate(self.phase_keys):
+            h = response[key.split("_")[0]]
+            nlp_phase = ref[row] + np.degrees(np.angle(h * np.exp(-1j * np.radians(ref[row]))))
+            aligned = aligned_phase_deg(h, self.data.curves[key])
+            if not np.allclose(nlp_phase, aligned, atol=1e-6, rtol=0):
+                return False
+        return True
+
+
+def _response_real(parts: dict, w: ca.SX) -> ca.SX:
+    """Real and imaginary parts of STHT, DPMI, APM at angular frequency ``w`` (6 x 1).
+
+    The complex system ``(K - w^2 M + j w C) q = (k_base + j w c_base)`` is solved by Gaussian
+    elimination without pivoting on (real, imaginary) pairs, skipping structural zeros (which
+    keeps the expression small). Without pivoting it is safe here: with every body damped, the
+    imaginary part ``w C`` is positive definite, so every leading principal minor is nonzero.
+    """
+    n = len(parts["mass"])
+    a = [
+        [
+            _cx(parts["stiffness"][i][j] - w**2 * parts["mass"][i][j], w * parts["damping"][i][j])
+            for j in range(n)
+        ]
+        for i in range(n)
+    ]
+    b = [_cx(parts["base_stiffness"][i], w * parts["base_damping"][i]) for i in range(n)]
+    for col in range(n):
+        pivot = a[col][col]
+        for row in range(col + 1, n):
+            if _cx_zero(a[row][col]):
+                continue
+            factor = _cx_div(a[row][col], pivot)
+            for j in range(col + 1, n):
+                if not _cx_zero(a[col][j]):
+                    a[row][j] = _cx_sub(a[row][j], _cx_mul(factor, a[col][j]))
+            if not _cx_zero(b[col]):
+                b[row] = _cx_sub(b[row], _cx_mul(factor, b[col]))
+    q = [(0.0, 0.0)] * n
+    for row in reversed(range(n)):
+        acc = b[row]
+        for j in range(row + 1, n):
+            if not _cx_zero(a[row][j]):
+                acc = _cx_sub(acc, _cx_mul(a[row][j], q[j]))
+        q[row] = _cx_div(acc, a[row][row])
+
+    def combine(row_map: list) -> tuple:
+        total = (0.0, 0.0)
+        for coefficient, value in zip(row_map, q, strict=True):
+            if not (isinstance(coefficient, float | int) and coefficient == 0):
+                total = (total[0] + coefficient * value[0], total[1] + coefficient * value[1])
+        return total
+
+    stht = combine(parts["head"])
+    force = (0.0, 0.0)
+    for kk, cc, support_row, body_row in parts["force"]:
+        body = combine(body_row)
+        support = (1.0, 0.0) if support_row is None else combine(support_row)
+        force = _cx_add(force, _cx_mul((kk, w * cc), _cx_sub(support, body)))
+    f_re, f_im = force
+    # DPMI = F / (j w) ; APM = F / (-w^2)
+    return ca.vertcat(stht[0], stht[1], f_im / w, -f_re / w, -f_re / w**2, -f_im / w**2)
+
+
+def _cx(re, im) -> tuple:
+    return (re, im)
+
+
+def _cx_zero(z: tuple) -> bool:
+    return all(isinstance(v, float | int) and v == 0 for v in z) or all(
+        isinstance(v, ca.SX) and v.is_zero() for v in z
+    )
+
+
+def _cx_add(x: tuple, y: tuple) -> tuple:
+    return (x[0] + y[0], x[1] + y[1])
+
+
+def _cx_sub(x: tuple, y: tuple) -> tuple:
+    return (x[0] - y[0], x[1] - y[1])
+
+
+def _cx_mul(x: tuple, y: tuple) -> tuple:
+    return (x[0] * y[0] - x[1] * y[1], x[0] * y[1] + x[1] * y[0])
+
+
+def _cx_div(x: tuple, y: tuple) -> tuple:
+    d = y[0] * y[0] + y[1] * y[1]
+    return ((x[0] * y[0] + x[1] * y[1]) / d, (x[1] * y[0] - x[0] * y[1]) / d)
+
+
+# ----------------------------------------------------------------------------- public API
+
+
+def start_points(
+    bounds: Mapping[str, Bound], names: Sequence[str], starts: int, seed: int
+) -> np.ndarray:
+    """Starting points in log space: the initial values, then uniform in the log-bounds."""
+    lower = np.log([bounds[n].lower for n in names])
+    upper = np.log([bounds[n].upper for n in names])
+    initial = np.log([bounds[n].initial for n in names])
+    rng = np.random.default_rng(seed)
+    random = lower + (upper - lower) * rng.random((max(starts - 1, 0), len(names)))
+    return np.vstack([initial[None], random])[:starts]
+
+
+def fit_model(
+    spec: ModelSpec,
+    data: ResponseData,
+    bounds: Mapping[str, Bound] | None = None,
+    mode: str = "joint",
+    objective: str = "mean",
+    starts: int = 8,
+    seed: int = 0,
+    weights: Mapping[str, float] | None = None,
+    reference: Mapping[str, float | None] | None = None,
+) -> FitResult:
+    """Fit ``spec`` to ``data`` (see the module docstring); raise InputError for a bad setting."""
+    bounds = bounds if bounds is not None else spec.bounds
+    if bounds is None:
+        raise InputError(f"model '{spec.name}' has no bounds: give --bounds CSV")
+    missing = [n for n in spec.parameter_names if n not in bounds]
+    if missing:
+        raise InputError(f"bounds: no bounds for parameter(s) {', '.join(missing)}")
+    if mode not in ("joint", "thesis"):
+        raise InputError(f"--mode must be 'joint' or 'thesis', not {mode!r}")
+    if objective not in ("mean", "dominate"):
+        raise InputError(f"--objective must be 'mean' or 'dominate', not {objective!r}")
+    if mode == "thesis" and objective != "mean":
+        raise InputError("--objective dominate needs --mode joint")
+    if starts < 1:
+        raise InputError("--starts must be at least 1")
+    weights = dict(weights or {})
+    for key, value in weights.items():
+        if key not in data.keys or not value > 0:
+            raise InputError(f"weight {key!r}: not a curve of the data or not positive")
+    t0 = time.perf_counter()
+    problem = _Problem(spec, data, bounds)
+    x_starts = start_points(bounds, problem.names, starts, seed)
+    ref_gof = None
+    if mode == "thesis":
+        x, info, per_function = _fit_thesis(problem, x_starts)
+    elif objective == "mean":
+        x, info = _multistart(problem, x_starts, data.keys, weights)
+        per_function = {}
+    else:
+        ref_gof = dict(reference) if reference is not None else reference_gof(spec.name)
+        x, info = _fit_dominate(problem, x_starts, weights, ref_gof)
+        per_function = {}
+    parameters = problem.parameters(x)
+    table = gof_table(spec, parameters, data)
+    errors, correlations, flags = _uncertainty(problem, x)
+    solver = {
+        "name": "ipopt",
+        "status": info["status"],
+        "iterations": info["iterations"],
+        "wall_s": round(time.perf_counter() - t0, 3),
+        "starts": starts,
+        "seed": seed,
+        "successful_starts": info["successful_starts"],
+    }
+    return FitResult(
+        model=spec.name,
+        mode=mode,
+        objective=objective,
+        parameters=parameters,
+        standard_errors=errors,
+        correlations=correlations,
+        flags=flags,
+        gof=table,
+        mean_gof=mean_gof(table),
+        solver=solver,
+        reference_gof=ref_gof,
+        per_function=per_function,
+    )
+
+
+def _weights(selection: Sequence[str], weights: Mapping[str, float]) -> tuple[float, ...]:
+    return tuple(float(weights.get(k, 1.0)) for k in selection)
+
+
+def _multistart(problem: _Problem, x_starts, selection, weights) -> tuple[np.ndarray, dict]:
+    """Best of the starts by the real (recomputed) weighted GOF of ``selection``."""
+    w = _weights(selection, weights)
+    best, best_score, info = None, -np.inf, {"iterations": 0, "successful_starts": 0}
+    for x0 in x_starts:
+        x, stats = problem.solve(x0, selection, w)
+        info["iterations"] += stats["iterations"]
+        info["successful_starts"] += int(stats["success"])
+        table = gof_table(problem.spec, problem.parameters(x), problem.data)
+        score = np.average([table[k] for k in selection], weights=w)
+        if score > best_score:
+            best, best_score, info["status"] = x, score, stats["status"]
+    return best, info
+
+
+def _fit_thesis(problem: _Problem, x_starts) -> tuple[np.ndarray, dict, dict]:
+    """Section 3.5: fit each function on its own, then average the parameter sets."""
+    sets, info = {}, {"iterations": 0, "successful_starts": 0, "status": []}
+    for function in FUNCTIONS:
+        selection = tuple(k for k in problem.keys if k.startswith(function + "_"))
+        if not selection:
+            continue
+        x, stats = _multistart(problem, x_starts, selection, {})
+        info["iterations"] += stats["iterations"]
+        info["successful_starts"] += stats["successful_starts"]
+        info["status"].append(f"{function}: {stats['status']}")
+        sets[function] = problem.parameters(x)
+    averaged = {n: float(np.mean([s[n] for s in sets.values()])) for n in problem.names}
+    x = np.log([averaged[n] for n in problem.names])
+    info["status"] = "; ".join(info["status"])
+    return x, info, sets
+
+
+def _fit_dominate(problem: _Problem, x_starts, weights, ref_gof) -> tuple[np.ndarray, dict]:
+    """Maximise the mean GOF s.t. every GOF >= its reference, from the best mean-fit optima."""
+    keys = problem.keys
+    lbg = np.array(
+        [(ref_gof[k] + DOMINATE_MARGIN) if ref_gof.get(k) is not None else -np.inf for k in keys]
+    )
+    w = _weights(keys, weights)
+    candidates, info = [], {"iterations": 0, "successful_starts": 0}
+    for x0 in x_starts:
+        x, stats = problem.solve(x0, keys, w)
+        info["iterations"] += stats["iterations"]
+        candidates.append(x)
+    best, best_score, best_status = None, -np.inf, "infeasible"
+    fallback, fallback_violation = None, np.inf
+    for x0 in candidates:
+        x, stats = problem.solve(x0, keys, w, lbg=lbg)
+        info["iterations"] += stats["iterations"]
+        table = gof_table(problem.spec, problem.parameters(x), problem.data)
+        values = np.array([table[k] for k in keys])
+        violation = float(np.max(np.maximum(lbg - DOMINATE_MARGIN - values, 0.0)))
+        if violation == 0.0:
+            info["successful_starts"] += 1
+            score = np.average(values, weights=w)
+            if score > best_score:
+                best, best_score, best_status = x, score, stats["status"]
+        elif violation < fallback_violation:
+            fallback, fallback_violation = x, violation
+    if best is None:
+        best, best_status = fallback, f"infeasible (max shortfall {fallback_violation:.4f})"
+    info["status"] = best_status
+    return best, info
+
+
+def _uncertainty(problem: _Problem, x: np.ndarray):
+    """Standard errors, correlations and flags from the residual Jacobian at ``x``.
+
+    Residuals are the normalised ones of the GOF (each curve divided by ``|mean| sqrt(N - 2)``),
+    so ``cov = s^2 (J^T J)^-1`` with ``s^2 = |r|^2 / (m - n_free)``, in log-parameters, over the
+    parameters not on a bound (those are held fixed: standard error 0, flagged). A parameter is
+    flagged ``not_identifiable`` when its relative standard error exceeds 100 %.
+    """
+    residual, jac = problem.residual_jacobian(x, problem.reference_phases(x))
+    residual = np.asarray(residual).ravel()
+    jac = np.asarray(jac)
+    names = problem.names
+    lower = x <= problem.lbx + 1e-6
+    upper = x >= problem.ubx - 1e-6
+    free = ~(lower | upper)
+    n = len(names)
+    cov = np.zeros((n, n))
+    if free.any():
+        jf = jac[:, free]
+        sigma2 = float(residual @ residual) / max(jac.shape[0] - int(free.sum()), 1)
+        cov[np.ix_(free, free)] = sigma2 * np.linalg.pinv(jf.T @ jf)
+    se_log = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    denom = np.where(se_log > 0, se_log, 1.0)
+    corr = cov / np.outer(denom, denom)
+    np.fill_diagonal(corr, 1.0)
+    values = np.exp(x)
+    errors, correlations, flags = {}, {}, {}
+    for i, name in enumerate(names):
+        # delta method: SE(p) = p SE(log p); exact enough for the small SEs that matter
+        errors[name] = float(values[i] * se_log[i])
+        correlations[name] = {other: round(float(corr[i, j]), 4) for j, other in enumerate(names)}
+        flag = []
+        if lower[i]:
+            flag.append("on_lower_bound")
+        if upper[i]:
+            flag.append("on_upper_bound")
+        if se_log[i] > 1.0:
+            flag.append("not_identifiable")
+        if flag:
+            flags[name] = flag
+    return errors, correlations, flags

@@ -1,0 +1,57 @@
+"""Goodness of fit (GOF) of section 3.6 of the thesis, per function, magnitude and phase.
+
+``GOF = 1 - sqrt(sum((y_m - y_c)^2) / (N - 2)) / |mean(y_m)|`` with y_m the measured and y_c
+the computed values. The mean is taken in absolute value because the mean of a phase curve can
+be negative (STHT and APM phase). A model phase is unwrapped along frequency and shifted by the
+multiple of 360 degrees that brings it closest to the data (one shift for the whole curve).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from fitting.data import GOF_KEYS, ResponseData
+from fitting.models import ModelSpec, frequency_response
+
+
+def gof(measured: np.ndarray, computed: np.ndarray) -> float:
+    """GOF of one curve (a fraction; 1 is a perfect fit, it can be negative)."""
+    measured = np.asarray(measured, dtype=float)
+    computed = np.asarray(computed, dtype=float)
+    rms = np.sqrt(np.sum((measured - computed) ** 2) / (measured.size - 2))
+    return float(1.0 - rms / abs(np.mean(measured)))
+
+
+def aligned_phase_deg(response: np.ndarray, measured_phase_deg: np.ndarray) -> np.ndarray:
+    """Unwrapped phase of a complex response (deg), shifted by 360 k to the measured phase."""
+    phase = np.degrees(np.unwrap(np.angle(response)))
+    shift = 360.0 * np.round(np.mean(np.asarray(measured_phase_deg) - phase) / 360.0)
+    return phase + shift
+
+
+def model_curves(response: Mapping[str, np.ndarray], data: ResponseData) -> dict[str, np.ndarray]:
+    """The model's curve for each GOF key present in ``data`` (magnitudes, aligned phases)."""
+    curves = {}
+    for key in data.keys:
+        function, part = key.split("_")
+        if part == "mag":
+            curves[key] = np.abs(response[function])
+        else:
+            curves[key] = aligned_phase_deg(response[function], data.curves[key])
+    return curves
+
+
+def gof_table(
+    spec: ModelSpec, parameters: Mapping[str, float], data: ResponseData
+) -> dict[str, float | None]:
+    """GOF of every Table 3.5 key (None for a curve the data lacks)."""
+    response = frequency_response(spec, parameters, data.frequency_hz)
+    curves = model_curves(response, data)
+    return {k: (gof(data.curves[k], curves[k]) if k in curves else None) for k in GOF_KEYS}
+
+
+def mean_gof(table: Mapping[str, float | None]) -> float:
+    """Mean of the GOF values present in a table."""
+    return float(np.mean([v for v in table.values() if v is not None]))

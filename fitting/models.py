@@ -1,0 +1,565 @@
+"""Lumped-parameter models of the seated human body, declared as data and assembled into M, C, K.
+
+A model (:class:`ModelSpec`, read from a TOML file, see ``datasets/models/``) has bodies with
+masses, springs and dampers (couplings) between bodies or from a body to the moving base
+(``seat`` or ``backrest``, both moving with the excitation), optional pendulum bodies (the
+head-neck rotation of the fore-and-aft model) and a head body whose motion is the STHT output.
+
+Generalised coordinates: one per body, the translation of an ordinary body or the rotation of
+a pendulum body (whose translation is its parent's plus ``length * theta``). With ``B`` the map
+from coordinates to body translations, ``M = B^T diag(m) B``, each coupling adds
+``k (b_a - b_b)^T (b_a - b_b)`` to K (and c to C), a neck adds its rotational stiffness and the
+linearised gravity term to K. With base displacement X0 (complex amplitude), the steady state is
+``(K - w^2 M + j w C) q = (k_base + j w c_base) X0`` and
+
+- STHT = head translation / X0 (eq. 3.12, 3.15),
+- DPMI = F / (j w X0), APM = F / (-w^2 X0) = DPMI / (j w): complex ratios (eq. 3.13, 3.14,
+  3.16, 3.17 print magnitudes only), with F the driving-point force that the supports apply to
+  the body through the couplings marked ``driving_point``: ``(k + j w c)(X_support - X_body)``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from fitting.errors import InputError
+from fitting.shipped import datasets_dir
+
+BASES = ("seat", "backrest")
+GRAVITY_M_S2 = 9.81
+#: Library model names (each a TOML file in ``datasets/models/``).
+LIBRARY = (
+    "gan2015-vertical",
+    "gan2015-fore-and-aft",
+    "wan-schimmels",
+    "boileau-rakheja",
+    "stein",
+    "qiu-griffin",
+)
+
+Term = str | float | tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Bound:
+    """Initial value and bounds of one parameter (SI units)."""
+
+    initial: float
+    lower: float
+    upper: float
+
+
+@dataclass(frozen=True)
+class Pendulum:
+    """A body that rotates on its parent: translation = parent + length * theta."""
+
+    parent: str
+    length: Term
+    stiffness: Term
+    damping: Term
+    gravity: str  # "inverted" (above the pivot), "hanging" or "none"
+
+
+@dataclass(frozen=True)
+class Body:
+    """One rigid mass; ``mass`` is a parameter name, a number (kg) or a tuple of names summed."""
+
+    name: str
+    mass: Term
+    pendulum: Pendulum | None = None
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """A parallel spring and damper from ``support`` (a body or the base) to ``body``."""
+
+    support: str
+    body: str
+    stiffness: Term
+    damping: Term
+    driving_point: bool
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """A model declared as data (see the module docstring)."""
+
+    name: str
+    direction: str
+    description: str
+    head: str
+    bodies: tuple[Body, ...]
+    couplings: tuple[Coupling, ...]
+    parameter_names: tuple[str, ...]
+    bounds: Mapping[str, Bound] | None
+    reference_parameters: Mapping[str, float] | None
+    path: str
+
+    @property
+    def body_names(self) -> tuple[str, ...]:
+        """Names of the bodies (one generalised coordinate each), in declared order."""
+        return tuple(b.name for b in self.bodies)
+
+
+@dataclass(frozen=True)
+class MechanicalSystem:
+    """Assembled matrices of a model in its generalised coordinates (SI units).
+
+    The base motion z0 enters as ``f = seat_damping * dz0/dt + seat_stiffness * z0``; the
+    body's force on the seat is ``sum(seat_damping * (dz - dz0) + seat_stiffness * (z - z0))``
+    (for models whose couplings to the base are all driving-point couplings). ``head_output``
+    maps the coordinates to the head translation (row ``head_index`` of the identity for a
+    model without pendulum).
+    """
+
+    body_names: tuple[str, ...]
+    mass_kg: np.ndarray
+    damping_n_s_per_m: np.ndarray
+    stiffness_n_per_m: np.ndarray
+    seat_damping_n_s_per_m: np.ndarray
+    seat_stiffness_n_per_m: np.ndarray
+    head_index: int
+    head_output: np.ndarray
+
+
+# ----------------------------------------------------------------------------- reading
+
+
+def _models_dir() -> Path:
+    return datasets_dir() / "models"
+
+
+def read_bounds_csv(path: str | os.PathLike) -> dict[str, Bound]:
+    """Read a ``name,initial,lower,upper`` CSV; raise InputError for an inconsistent row."""
+    path = Path(path)
+    frame = _read_table(path, ("name", "initial", "lower", "upper"))
+    bounds = {}
+    for _, row in frame.iterrows():
+        name = str(row["name"]).strip()
+        bound = Bound(*(_number(path, row[c], c, name) for c in ("initial", "lower", "upper")))
+        _check_bound(path, name, bound)
+        bounds[name] = bound
+    return bounds
+
+
+def _check_bound(where: Path | str, name: str, bound: Bound) -> None:
+    if not bound.lower > 0:
+        raise InputError(f"{where}: parameter '{name}' has a non-positive lower bound")
+    if bound.lower > bound.upper:
+        raise InputError(
+            f"{where}: parameter '{name}' has lower bound {bound.lower:g} > upper {bound.upper:g}"
+        )
+    if not bound.lower <= bound.initial <= bound.upper:
+        raise InputError(
+            f"{where}: parameter '{name}' initial value {bound.initial:g} is outside its bounds "
+            f"[{bound.lower:g}, {bound.upper:g}]"
+        )
+
+
+def _read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
+    try:
+        frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+    except FileNotFoundError as error:
+        raise InputError(f"{path}: file not found") from error
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as error:
+        raise InputError(f"{path}: not a readable CSV ({str(error).splitlines()[0]})") from error
+    frame.columns = [str(c).strip() for c in frame.columns]
+    for column in columns:
+        if column not in frame.columns:
+            raise InputError(f"{path}: column '{column}' is missing")
+    return frame
+
+
+def _number(path: Path | str, text: Any, column: str, name: str) -> float:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise InputError(
+            f"{path}: column '{column}' of parameter '{name}' is not a number ({text!r})"
+        ) from None
+    if not math.isfinite(value):
+        raise InputError(f"{path}: column '{column}' of parameter '{name}' is not finite")
+    return value
+
+
+def read_parameter_values(path: str | os.PathLike, model: str | None = None) -> dict[str, float]:
+    """Read parameter values: a JSON object with a ``parameters`` mapping or a ``name,value`` CSV.
+
+    A CSV with a ``model`` column (Table 3.6) keeps only the rows of ``model``.
+    """
+    import json
+
+    path = Path(path)
+    if path.suffix.lower() == ".json":
+        try:
+            payload = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError as error:
+            raise InputError(f"{path}: file not found") from error
+        except (json.JSONDecodeError, UnicodeDecodeError) as error:
+            raise InputError(f"{path}: not valid JSON ({error})") from error
+        if not isinstance(payload, dict) or not isinstance(payload.get("parameters"), dict):
+            raise InputError(f"{path}: JSON has no 'parameters' mapping")
+        items = payload["parameters"].items()
+    else:
+        frame = _read_table(path, ("name", "value"))
+        if model is not None and "model" in frame.columns:
+            frame = frame[frame["model"].str.strip() == model]
+        items = zip(frame["name"].str.strip(), frame["value"], strict=True)
+    values = {}
+    for name, value in items:
+        if isinstance(value, bool):
+            raise InputError(f"{path}: parameter '{name}' is not a number ({value!r})")
+        values[str(name)] = _number(path, value, "value", name)
+    return values
+
+
+def _term(where: str, value: Any, what: str) -> Term:
+    if isinstance(value, bool):
+        raise InputError(f"{where}: {what} must be a parameter name, a number or a list of names")
+    if isinstance(value, int | float):
+        if not math.isfinite(value) or value < 0:
+            raise InputError(f"{where}: {what} must be a finite non-negative number")
+        return float(value)
+    if isinstance(value, str) and value.strip():
+        return value.strip()
+    if isinstance(value, list) and value and all(isinstance(v, str) for v in value):
+        return tuple(v.strip() for v in value)
+    raise InputError(f"{where}: {what} must be a parameter name, a number or a list of names")
+
+
+def _names_of(term: Term) -> tuple[str, ...]:
+    if isinstance(term, str):
+        return (term,)
+    if isinstance(term, tuple):
+        return term
+    return ()
+
+
+def load_model(name_or_path: str | os.PathLike) -> ModelSpec:
+    """Load a library model by name (see :data:`LIBRARY`) or a model TOML file."""
+    text = str(name_or_path)
+    if text in LIBRARY:
+        path = _models_dir() / f"{text}.toml"
+    elif text.lower().endswith(".toml"):
+        path = Path(text)
+    else:
+        raise InputError(
+            f"unknown model {text!r} (library: {', '.join(LIBRARY)}; or give a .toml file)"
+        )
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError as error:
+        raise InputError(f"{path}: file not found") from error
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise InputError(f"{path}: not valid TOML ({error})") from error
+    return _parse_model(raw, path)
+
+
+def _parse_model(raw: dict, path: Path) -> ModelSpec:
+    where = str(path)
+    for key in ("name", "direction", "head", "bodies", "couplings"):
+        if key not in raw:
+            raise InputError(f"{where}: key '{key}' is missing")
+    direction = raw["direction"]
+    if direction not in ("vertical", "fore-and-aft"):
+        raise InputError(f"{where}: direction must be 'vertical' or 'fore-and-aft'")
+    bodies = []
+    for i, item in enumerate(raw["bodies"]):
+        if not isinstance(item, dict) or "name" not in item or "mass" not in item:
+            raise InputError(f"{where}: body {i + 1} needs a name and a mass")
+        name = str(item["name"])
+        if name in BASES or name in [b.name for b in bodies]:
+            raise InputError(f"{where}: body name '{name}' is reserved or repeated")
+        pendulum = None
+        if "pendulum" in item:
+            pend = item["pendulum"]
+            for key in ("parent", "length", "stiffness", "damping"):
+                if key not in pend:
+                    raise InputError(f"{where}: pendulum of body '{name}' needs '{key}'")
+            gravity = pend.get("gravity", "inverted")
+            if gravity not in ("inverted", "hanging", "none"):
+                raise InputError(f"{where}: pendulum gravity must be inverted, hanging or none")
+            pendulum = Pendulum(
+                parent=str(pend["parent"]),
+                length=_term(where, pend["length"], f"pendulum length of '{name}'"),
+                stiffness=_term(where, pend["stiffness"], f"pendulum stiffness of '{name}'"),
+                damping=_term(where, pend["damping"], f"pendulum damping of '{name}'"),
+                gravity=gravity,
+            )
+        bodies.append(Body(name, _term(where, item["mass"], f"mass of body '{name}'"), pendulum))
+    if not bodies:
+        raise InputError(f"{where}: the model has no bodies")
+    names = [b.name for b in bodies]
+    by_name = {b.name: b for b in bodies}
+    for body in bodies:
+        if body.pendulum is not None:
+            parent = body.pendulum.parent
+            if parent not in by_name:
+                raise InputError(
+                    f"{where}: pendulum of body '{body.name}' refers to undefined body '{parent}'"
+                )
+            if by_name[parent].pendulum is not None:
+                raise InputError(f"{where}: pendulum parent '{parent}' must not be a pendulum")
+    couplings = []
+    for i, item in enumerate(raw["couplings"]):
+        between = item.get("between") if isinstance(item, dict) else None
+        if not (isinstance(between, list) and len(between) == 2):
+            raise InputError(f"{where}: coupling {i + 1} needs between = [support, body]")
+        support, body = (str(x) for x in between)
+        for end in (support, body):
+            if end not in names and end not in BASES:
+                raise InputError(f"{where}: coupling {i + 1} refers to undefined body '{end}'")
+        if body in BASES or support == body:
+            raise InputError(f"{where}: coupling {i + 1} must end on a body other than its support")
+        for key in ("stiffness", "damping"):
+            if key not in item:
+                raise InputError(f"{where}: coupling {i + 1} needs '{key}'")
+        couplings.append(
+            Coupling(
+                support=support,
+                body=body,
+                stiffness=_term(where, item["stiffness"], f"stiffness of coupling {i + 1}"),
+                damping=_term(where, item["damping"], f"damping of coupling {i + 1}"),
+                driving_point=bool(item.get("driving_point", support in BASES)),
+            )
+        )
+    if not any(c.support in BASES for c in couplings):
+        raise InputError(f"{where}: no coupling to the seat or backrest (nothing excites it)")
+    if not any(c.driving_point for c in couplings):
+        raise InputError(f"{where}: no coupling is marked driving_point")
+    head = str(raw["head"])
+    if head not in names:
+        raise InputError(f"{where}: head refers to undefined body '{head}'")
+    used: list[str] = []
+    for body in bodies:
+        used += _names_of(body.mass)
+        if body.pendulum is not None:
+            p = body.pendulum
+            used += _names_of(p.length) + _names_of(p.stiffness) + _names_of(p.damping)
+    for c in couplings:
+        used += _names_of(c.stiffness) + _names_of(c.damping)
+    parameter_names = tuple(dict.fromkeys(used))
+    bounds = _model_bounds(raw, path, parameter_names)
+    reference = None
+    if "reference_parameters" in raw:
+        ref_path = path.parent / raw["reference_parameters"]
+        table = read_parameter_values(ref_path, model=str(raw["name"]))
+        reference = {n: table[n] for n in parameter_names if n in table}
+        if len(reference) != len(parameter_names):
+            raise InputError(f"{ref_path}: lacks values for model '{raw['name']}'")
+    return ModelSpec(
+        name=str(raw["name"]),
+        direction=direction,
+        description=str(raw.get("description", "")),
+        head=head,
+        bodies=tuple(bodies),
+        couplings=tuple(couplings),
+        parameter_names=parameter_names,
+        bounds=bounds,
+        reference_parameters=reference,
+        path=str(path),
+    )
+
+
+def _model_bounds(raw: dict, path: Path, names: tuple[str, ...]) -> dict[str, Bound] | None:
+    table: dict[str, Bound] = {}
+    if "bounds" in raw:
+        table.update(read_bounds_csv(path.parent / raw["bounds"]))
+    for name, item in raw.get("parameters", {}).items():
+        if not isinstance(item, dict):
+            raise InputError(f"{path}: [parameters.{name}] must be a table")
+        for key in ("initial", "lower", "upper"):
+            if key not in item:
+                raise InputError(f"{path}: parameter '{name}' needs '{key}'")
+        bound = Bound(*(_number(path, item[k], k, name) for k in ("initial", "lower", "upper")))
+        _check_bound(path, name, bound)
+        table[name] = bound
+    if not table:
+        return None
+    missing = [n for n in names if n not in table]
+    if missing:
+        raise InputError(f"{path}: no bounds for parameter(s) {', '.join(missing)}")
+    return {n: table[n] for n in names}
+
+
+def thesis_parameters(name: str) -> dict[str, float]:
+    """Published parameters of a library model: Table 3.4 (gan2015-*) or Table 3.6 (others)."""
+    spec = load_model(name)
+    if spec.reference_parameters is None:
+        raise InputError(f"model '{name}' has no published parameters")
+    return dict(spec.reference_parameters)
+
+
+def reference_gof(name: str) -> dict[str, float | None]:
+    """Table 3.5 GOF of a library model as fractions (None where the table prints "~")."""
+    frame = pd.read_csv(datasets_dir() / "table_3_5_gof.csv")
+    rows = frame[frame["model"] == name]
+    if rows.empty:
+        raise InputError(f"model '{name}' has no row in Table 3.5")
+    row = rows.iloc[0]
+    keys = ("stht_mag", "stht_phase", "dpmi_mag", "dpmi_phase", "apm_mag", "apm_phase")
+    return {k: (None if pd.isna(row[k]) else float(row[k]) / 100.0) for k in keys}
+
+
+def check_parameters(spec: ModelSpec, parameters: Mapping[str, float], where: str) -> None:
+    """Raise InputError unless ``parameters`` gives a finite positive-or-zero value for each."""
+    missing = [n for n in spec.parameter_names if n not in parameters]
+    if missing:
+        raise InputError(f"{where}: missing parameter(s) {', '.join(missing)} of {spec.name}")
+    for n in spec.parameter_names:
+        value = parameters[n]
+        if not math.isfinite(value) or value < 0:
+            raise InputError(f"{where}: parameter '{n}' must be finite and non-negative")
+
+
+# ----------------------------------------------------------------------------- assembly
+
+
+def assemble(spec: ModelSpec, values: Mapping[str, Any], zero: Any = 0.0) -> dict[str, Any]:
+    """Assemble M, C, K and the base and output terms as nested lists of scalar expressions.
+
+    Works for floats and for CasADi symbols alike (``values`` maps names to either).
+    Returns ``mass``, ``damping``, ``stiffness`` (n x n lists), ``base_stiffness``,
+    ``base_damping`` (n lists: the forcing per unit base displacement/velocity), ``head``
+    (n list: head translation per coordinate), ``force`` (list of (k, c, support_row or None,
+    body_row) for the driving-point couplings; rows are coordinate-to-translation maps).
+    """
+
+    def ev(term: Term) -> Any:
+        if isinstance(term, float):
+            return term
+        if isinstance(term, str):
+            return values[term]
+        total = values[term[0]]
+        for name in term[1:]:
+            total = total + values[name]
+        return total
+
+    n = len(spec.bodies)
+    index = {b.name: i for i, b in enumerate(spec.bodies)}
+    rows: list[list[Any]] = []
+    for i, body in enumerate(spec.bodies):
+        row = [zero] * n
+        if body.pendulum is None:
+            row[i] = 1.0
+        rows.append(row)
+    for i, body in enumerate(spec.bodies):
+        if body.pendulum is not None:
+            parent_row = rows[index[body.pendulum.parent]]
+            rows[i] = [parent_row[j] for j in range(n)]
+            rows[i][i] = ev(body.pendulum.length)
+
+    mass = [[zero] * n for _ in range(n)]
+    damping = [[zero] * n for _ in range(n)]
+    stiffness = [[zero] * n for _ in range(n)]
+    base_k = [zero] * n
+    base_c = [zero] * n
+
+    def add_outer(matrix: list[list[Any]], coefficient: Any, u: list[Any]) -> None:
+        for a in range(n):
+            if _is_zero(u[a]):
+                continue
+            for b in range(n):
+                if not _is_zero(u[b]):
+                    matrix[a][b] = matrix[a][b] + coefficient * u[a] * u[b]
+
+    for i, body in enumerate(spec.bodies):
+        add_outer(mass, ev(body.mass), rows[i])
+        if body.pendulum is not None:
+            p = body.pendulum
+            stiffness[i][i] = stiffness[i][i] + ev(p.stiffness)
+            damping[i][i] = damping[i][i] + ev(p.damping)
+            if p.gravity != "none":
+                sign = -1.0 if p.gravity == "inverted" else 1.0
+                stiffness[i][i] = stiffness[i][i] + sign * ev(body.mass) * ev(p.length) * (
+                    GRAVITY_M_S2
+                )
+    force = []
+    for c in spec.couplings:
+        k, d = ev(c.stiffness), ev(c.damping)
+        body_row = rows[index[c.body]]
+        if c.support in BASES:
+            u = body_row
+            support_row = None
+            for a in range(n):
+                base_k[a] = base_k[a] + k * u[a]
+                base_c[a] = base_c[a] + d * u[a]
+        else:
+            support_row = rows[index[c.support]]
+            u = [body_row[a] - support_row[a] for a in range(n)]
+        add_outer(stiffness, k, u)
+        add_outer(damping, d, u)
+        if c.driving_point:
+            force.append((k, d, support_row, body_row))
+    return {
+        "mass": mass,
+        "damping": damping,
+        "stiffness": stiffness,
+        "base_stiffness": base_k,
+        "base_damping": base_c,
+        "head": rows[index[spec.head]],
+        "force": force,
+    }
+
+
+def _is_zero(value: Any) -> bool:
+    return isinstance(value, float | int) and value == 0
+
+
+def _float_values(spec: ModelSpec, parameters: Mapping[str, float]) -> dict[str, float]:
+    check_parameters(spec, parameters, "parameters")
+    return {n: float(parameters[n]) for n in spec.parameter_names}
+
+
+def mechanical_system(spec: ModelSpec, parameters: Mapping[str, float]) -> MechanicalSystem:
+    """Assemble the numeric M, C, K (and base coupling, head output) of ``spec``."""
+    parts = assemble(spec, _float_values(spec, parameters))
+    return MechanicalSystem(
+        body_names=spec.body_names,
+        mass_kg=np.array(parts["mass"], dtype=float),
+        damping_n_s_per_m=np.array(parts["damping"], dtype=float),
+        stiffness_n_per_m=np.array(parts["stiffness"], dtype=float),
+        seat_damping_n_s_per_m=np.array(parts["base_damping"], dtype=float),
+        seat_stiffness_n_per_m=np.array(parts["base_stiffness"], dtype=float),
+        head_index=spec.body_names.index(spec.head),
+        head_output=np.array(parts["head"], dtype=float),
+    )
+
+
+def frequency_response(
+    spec: ModelSpec, parameters: Mapping[str, float], frequency_hz: np.ndarray
+) -> dict[str, np.ndarray]:
+    """Complex STHT (1), DPMI (N s/m) and APM (kg) of ``spec`` at each frequency (vectorised)."""
+    parts = assemble(spec, _float_values(spec, parameters))
+    return _response_numpy(parts, np.asarray(frequency_hz, dtype=float))
+
+
+def _response_numpy(parts: dict[str, Any], frequency_hz: np.ndarray) -> dict[str, np.ndarray]:
+    w = 2 * np.pi * frequency_hz
+    m = np.array(parts["mass"], dtype=float)
+    c = np.array(parts["damping"], dtype=float)
+    k = np.array(parts["stiffness"], dtype=float)
+    jw = 1j * w[:, None, None]
+    a = k[None] + jw * c[None] + jw**2 * m[None]
+    b = np.array(parts["base_stiffness"], dtype=float)[None] + 1j * w[:, None] * np.array(
+        parts["base_damping"], dtype=float
+    )
+    q = np.linalg.solve(a, b[..., None])[..., 0]
+    head = q @ np.array(parts["head"], dtype=float)
+    force = np.zeros_like(w, dtype=complex)
+    for kk, cc, support_row, body_row in parts["force"]:
+        body = q @ np.array(body_row, dtype=float)
+        support = 1.0 if support_row is None else q @ np.array(support_row, dtype=float)
+        force = force + (float(kk) + 1j * w * float(cc)) * (support - body)
+    dpmi = force / (1j * w)
+    return {"stht": head, "dpmi": dpmi, "apm": dpmi / (1j * w)}
+
