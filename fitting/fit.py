@@ -174,7 +174,8 @@ class _Problem:
             stats = solver.stats()
             iterations += int(stats.get("iter_count", 0))
             status = str(stats.get("return_status", "unknown"))
-            x = np.asarray(solution["x"]).ravel()
+            # IPOPT relaxes bounds by ~1e-8; keep the reported parameters inside them
+            x = np.clip(np.asarray(solution["x"]).ravel(), self.lbx, self.ubx)
             if self._phases_agree(x, ref):
                 break
         return x, {"status": status, "iterations": iterations, "success": stats["success"]}
