@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from activeseat import cmd_design, cmd_fit, cmd_sysid, pipeline
+from activeseat import cmd_design, cmd_export, cmd_fit, cmd_sysid, pipeline
 from fitting.errors import InputError
 
 EXIT_BAD_INPUT = 2
@@ -28,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     """Return the parser with every sub-command registered."""
     parser = _OneLineParser(prog="activeseat", description=__doc__.splitlines()[0])
     subparsers = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
-    for module in (pipeline, cmd_fit, cmd_sysid, cmd_design):
+    for module in (pipeline, cmd_fit, cmd_sysid, cmd_design, cmd_export):
         module.register(subparsers)
     return parser
 

@@ -1,0 +1,112 @@
+"""Sub-commands ``design`` (PATH.json -> CONTROLLER.json) and ``export`` (-> C header, .mat)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from design.controllers import KINDS, design_controller
+from design.export import FORMATS, export, load_controller, write_controller
+from fitting.errors import InputError
+from fitting.files import sha256_of_file
+
+
+def _numbers(text: str | None, option: str) -> list[float] | None:
+    if text is None:
+        return None
+    values = []
+    for item in text.split(","):
+        try:
+            values.append(float(item))
+        except ValueError:
+            raise InputError(f"{option}: {item.strip()!r} is not a number") from None
+    return values
+
+
+def _step_size(text: str | None):
+    if text is None:
+        return None
+    try:
+        return _numbers(text, "--step-size")
+    except InputError:
+        return text.strip()
+
+
+def _units(model) -> dict:
+    """Units of the path's input/output columns from its recording (if it can be read)."""
+    source = getattr(model, "data_path", "")
+    if not source or not Path(source).is_file():
+        return {}
+    from sysid.timeseries import read_recording
+
+    try:
+        units = read_recording(source).units
+    except InputError:
+        return {}
+    return {k: v for k, v in units.items() if v}
+
+
+def _design(args: argparse.Namespace) -> int:
+    from sysid.paths import load_path
+
+    if args.frequencies is not None and args.harmonics is not None:
+        raise InputError("--frequencies and --harmonics: give one of them, not both")
+    secondary = load_path(args.secondary)
+    primary = load_path(args.primary) if args.primary else None
+    inputs = [{"role": "secondary", "path": str(args.secondary),
+               "sha256": sha256_of_file(args.secondary)}]
+    if args.primary:
+        inputs.append({"role": "primary", "path": str(args.primary),
+                       "sha256": sha256_of_file(args.primary)})
+    recorded = _units(secondary)
+    units = {}
+    if recorded.get(secondary.input):
+        units["command"] = recorded[secondary.input]
+    if recorded.get(secondary.output):
+        units["error"] = recorded[secondary.output]
+    if primary is not None and _units(primary).get(primary.input):
+        units["reference"] = _units(primary)[primary.input]
+    controller = design_controller(
+        args.controller,
+        secondary,
+        primary,
+        frequencies_hz=_numbers(args.frequencies, "--frequencies"),
+        harmonics=_numbers(args.harmonics, "--harmonics"),
+        step_size=_step_size(args.step_size),
+        force_limit_n=args.limits_force_n,
+        fundamental_hz=args.fundamental_hz,
+        units=units,
+        provenance={"inputs": inputs},
+    )
+    write_controller(args.out, controller)
+    print(f"wrote {args.out} ({args.controller}, fs {controller.fs_hz:g} Hz)")
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    controller = load_controller(args.controller_json)
+    export(controller, args.format, args.out)
+    print(f"wrote {args.out} ({args.format})")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``design`` and ``export`` to the ``activeseat`` parser."""
+    p = subparsers.add_parser("design", help="design a controller from identified path files")
+    p.add_argument("--secondary", required=True, help="S PATH.json (command -> error sensor)")
+    p.add_argument("--primary", help="P PATH.json (base accelerometer -> error sensor)")
+    p.add_argument("--controller", required=True, choices=KINDS)
+    p.add_argument("--frequencies", help="target frequencies in Hz, e.g. 4,6,8,12")
+    p.add_argument("--harmonics", help="harmonics of a measured fundamental, e.g. 1,2,3")
+    p.add_argument("--fundamental-hz", type=float, help="nominal fundamental (harmonics mode)")
+    p.add_argument("--step-size", help="step size(s), e.g. 1e-3 or 1e-3,5e-4, or a thesis "
+                   "table name such as table-8.1-offline (default: the rule)")
+    p.add_argument("--limits-force-n", type=float, default=1116.0,
+                   help="command limit in the command unit (default 1116 N, Table 5.1)")
+    p.add_argument("--out", required=True, help="CONTROLLER.json to write")
+    p.set_defaults(handler=_design)
+    e = subparsers.add_parser("export", help="export a CONTROLLER.json as a C header or .mat")
+    e.add_argument("controller_json", help="CONTROLLER.json")
+    e.add_argument("--format", required=True, choices=FORMATS)
+    e.add_argument("--out", required=True, help="file to write")
+    e.set_defaults(handler=_export)

@@ -1,0 +1,178 @@
+"""Broadband FIR FXLMS on the measured reference (thesis section 7.3, eq. 7.23-7.26).
+
+The reference x(n) (base acceleration) drives an adaptive FIR W of Lw taps; the filtered
+reference x'(n) = sum_k S_hat[k] x(n-k) drives the update (error convention e = d + S u):
+
+    w_k <- (1 - gamma) w_k - mu(n) e(n) x'(n-k),   u(n) = sum_k w_k x(n-k),
+
+with mu(n) = mu (absolute) or mu_bar / (Lw P_x'(n) + floor), P_x'(n) = lambda P_x'(n-1) +
+(1 - lambda) x'(n)^2 (normalised, the default; eq. 7.21 bound mu_bar < 2).
+
+Kind-specific ``params``: [8] Lw, [9] Ls (S_hat taps), [10] normalised (0/1), [11] mu or mu_bar,
+[12] 1 - gamma, [13] lambda, [14] floor, [15 : 15+Ls] S_hat taps.
+Kind-specific ``state``: [2] x ring index, [3] x' ring index, [4] P_x', [5 : 5+Lw] weights,
+then the x ring (length Nx = max(Lw, Ls)) and the x' ring (length Lw), newest at its index.
+A non-finite reference is a watchdog event (0 is pushed instead).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from design.controllers import rules
+from design.controllers.common import (
+    S_COUNT,
+    clip,
+    error_ok,
+    finite_array,
+    finite_number,
+    header_params,
+    trip,
+    weights_bad,
+)
+from fitting.errors import InputError
+
+BB_LW, BB_LS, BB_NORM, BB_MU, BB_KEEP, BB_LAMBDA, BB_FLOOR, BB_TAPS = 8, 9, 10, 11, 12, 13, 14, 15
+ST_PX, ST_PF, ST_POW, ST_W = 2, 3, 4, 5
+
+
+@numba.njit(cache=True)
+def broadband_kernel(state, params, error, reference, frequency_hz):
+    """Broadband FXLMS kernel (contract signature); returns the limited command."""
+    lw = int(params[BB_LW])
+    ls = int(params[BB_LS])
+    nx = max(lw, ls)
+    x_ring = ST_W + lw
+    f_ring = x_ring + nx
+    state[S_COUNT] += 1.0
+    ok = error_ok(params, error)
+    x = reference
+    if not abs(x) < math.inf:
+        x = 0.0
+        ok = False
+    if not ok:
+        trip(state, params, ST_W, ST_W + lw)
+    px = int(state[ST_PX]) + 1
+    if px >= nx:
+        px = 0
+    state[ST_PX] = px
+    state[x_ring + px] = x
+    xf = 0.0
+    j = px
+    for k in range(ls):
+        xf += params[BB_TAPS + k] * state[x_ring + j]
+        j -= 1
+        if j < 0:
+            j = nx - 1
+    pf = int(state[ST_PF]) + 1
+    if pf >= lw:
+        pf = 0
+    state[ST_PF] = pf
+    state[f_ring + pf] = xf
+    lam = params[BB_LAMBDA]
+    state[ST_POW] = lam * state[ST_POW] + (1.0 - lam) * xf * xf
+    if ok:
+        mu = params[BB_MU]
+        if params[BB_NORM] != 0.0:
+            mu = mu / (lw * state[ST_POW] + params[BB_FLOOR])
+        g = mu * error
+        keep = params[BB_KEEP]
+        j = pf
+        for k in range(lw):
+            state[ST_W + k] = keep * state[ST_W + k] - g * state[f_ring + j]
+            j -= 1
+            if j < 0:
+                j = lw - 1
+    y = 0.0
+    j = px
+    for k in range(lw):
+        y += state[ST_W + k] * state[x_ring + j]
+        j -= 1
+        if j < 0:
+            j = nx - 1
+    if weights_bad(state, params, ST_W, ST_W + lw):
+        trip(state, params, ST_W, ST_W + lw)
+        return 0.0
+    return clip(params, y)
+
+
+def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
+    """Return (params, state, weights (lo, hi)) for a ``fxlms-broadband`` controller."""
+    lw = coefficients.get("filter_taps")
+    if isinstance(lw, bool) or not isinstance(lw, int) or lw < 1:
+        raise InputError(f"{where}.filter_taps: must be a positive integer, got {lw!r}")
+    taps = finite_array(coefficients.get("secondary_taps"), f"{where}.secondary_taps")
+    declared = coefficients.get("secondary_tap_count")
+    if declared is not None and declared != taps.size:
+        raise InputError(
+            f"{where}.secondary_taps: has {taps.size} taps, secondary_tap_count says {declared}"
+        )
+    normalised = coefficients.get("step_normalized")
+    if not isinstance(normalised, bool):
+        raise InputError(f"{where}.step_normalized: must be true or false")
+    mu = finite_number(coefficients.get("step_size"), f"{where}.step_size", positive=True)
+    if normalised and mu >= 2.0:
+        raise InputError(f"{where}.step_size: normalised step {mu:g} is not below 2 (eq. 7.21)")
+    leak = finite_number(coefficients.get("leakage"), f"{where}.leakage", nonneg=True)
+    lam = finite_number(coefficients.get("power_forgetting"), f"{where}.power_forgetting",
+                        nonneg=True)
+    floor = finite_number(coefficients.get("normalization_floor"),
+                          f"{where}.normalization_floor", positive=True)
+    if leak >= 1.0 or lam >= 1.0:
+        raise InputError(f"{where}: leakage and power_forgetting must be below 1")
+    params = np.array(
+        header_params("fxlms-broadband", fs_hz, limits)
+        + [float(lw), float(taps.size), 1.0 if normalised else 0.0, mu, 1.0 - leak, lam, floor]
+        + [float(t) for t in taps]
+    )
+    state = np.zeros(ST_W + lw + max(lw, taps.size) + lw)
+    state[ST_PX] = -1.0
+    state[ST_PF] = -1.0
+    return params, state, (ST_W, ST_W + lw)
+
+
+def design_broadband(
+    secondary,
+    step_size=None,
+    *,
+    filter_taps: int = 128,
+    reference_rms: float = 1.0,
+    mu_bar: float = 0.01,
+    leakage: float = 1e-6,
+) -> tuple[dict, dict]:
+    """Return (coefficients, notes) of a broadband FXLMS on ``secondary``'s taps.
+
+    Default: normalised step mu_bar = 0.01 (eq. 7.21: mu_bar < 2). An absolute ``step_size``
+    is checked against 2 / (Lw P_x') with P_x' = reference_rms^2 sum(S_hat^2).
+    """
+    taps = np.asarray(secondary.taps, dtype=float)
+    if taps.size == 0:
+        raise InputError("secondary: the path has no taps")
+    if step_size is None:
+        normalised, mu, rule = True, float(mu_bar), f"normalised LMS, mu_bar = {mu_bar:g}"
+    else:
+        if isinstance(step_size, str) or np.size(step_size) != 1:
+            raise InputError("step_size: the broadband controller takes one number")
+        mu = float(np.ravel(step_size)[0])
+        bound = rules.broadband_bound(filter_taps, taps, reference_rms)
+        if not 0 < mu < bound:
+            raise InputError(
+                f"step_size: {mu:g} is outside the eq. 7.21 stability bound (0, {bound:.3g}) "
+                f"for {filter_taps} taps and reference r.m.s. {reference_rms:g}"
+            )
+        normalised, rule = False, "absolute step size given by the user"
+    energy = float(np.sum(taps**2))
+    coefficients = {
+        "filter_taps": int(filter_taps),
+        "step_normalized": normalised,
+        "step_size": mu,
+        "leakage": float(leakage),
+        "power_forgetting": 0.999,
+        "normalization_floor": 1e-6 * filter_taps * energy * reference_rms**2,
+        "secondary_tap_count": int(taps.size),
+        "secondary_taps": taps,
+    }
+    return coefficients, {"step_rule": rule}

@@ -1,0 +1,98 @@
+"""The controller object: named coefficients (the CONTROLLER.json document) and its flat arrays.
+
+``Controller(document)`` builds ``params`` and the initial ``state`` from the document's
+coefficients with the builder of its kind (which validates them), and exposes the contract of
+``coord/CONTRACTS.md``: ``name``, ``fs_hz``, ``state``, ``params``, ``kernel``, ``step``,
+``reset``, ``watchdog_events`` and ``config``.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+
+from design.controllers import broadband, ffpi, fxlms, lqg, online
+from design.controllers.common import S_EVENTS, check_limits, finite_number
+from design.controllers.kernel import controller_kernel
+from fitting.errors import InputError
+
+BUILDERS = {
+    "fxlms": fxlms.build,
+    "fxlms-online": online.build,
+    "fxlms-broadband": broadband.build,
+    "lqg": lqg.build,
+    "ffpi": ffpi.build,
+}
+KINDS = tuple(BUILDERS)
+_NAN = math.nan
+
+
+def plain(value):
+    """Return ``value`` with numpy arrays and scalars turned into lists and Python numbers."""
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, np.integer | np.bool_):
+        return value.item()
+    return value
+
+
+class Controller:
+    """One controller: flat arrays for the kernel plus the JSON-able description."""
+
+    kernel = staticmethod(controller_kernel)
+
+    def __init__(self, document: dict, where: str = "controller"):
+        document = plain(document)
+        kind = document.get("controller")
+        if kind not in BUILDERS:
+            raise InputError(f"{where}.controller: unknown controller {kind!r} "
+                             f"(one of {', '.join(KINDS)})")
+        fs = finite_number(document.get("fs_hz"), f"{where}.fs_hz", positive=True)
+        limits = check_limits(document.get("limits") or {}, f"{where}.limits")
+        coefficients = document.get("coefficients")
+        if not isinstance(coefficients, dict):
+            raise InputError(f"{where}.coefficients: is missing")
+        params, state, weights = BUILDERS[kind](coefficients, fs, limits, f"{where}.coefficients")
+        self.name = kind
+        self.fs_hz = fs
+        self.params = np.ascontiguousarray(params, dtype=np.float64)
+        self.initial_state = np.ascontiguousarray(state, dtype=np.float64)
+        self.initial_state.setflags(write=False)
+        self.state = self.initial_state.copy()
+        self.weights_range = (int(weights[0]), int(weights[1]))
+        self._document = document
+
+    @property
+    def config(self) -> dict:
+        """The JSON-able description (the CONTROLLER.json document)."""
+        return copy.deepcopy(self._document)
+
+    @property
+    def watchdog_events(self) -> int:
+        """Watchdog events since the last reset."""
+        return int(self.state[S_EVENTS])
+
+    @property
+    def weights(self) -> np.ndarray:
+        """A copy of the adaptive weights (LQG: state estimate; FF+PI: filter states)."""
+        lo, hi = self.weights_range
+        return self.state[lo:hi].copy()
+
+    def step(self, error: float, reference: float | None = None,
+             frequency_hz: float | None = None) -> float:
+        """Run one sample; return the command (in the unit of the S identification input)."""
+        r = _NAN if reference is None else float(reference)
+        f = _NAN if frequency_hz is None else float(frequency_hz)
+        return float(self.kernel(self.state, self.params, float(error), r, f))
+
+    def reset(self) -> None:
+        """Return to the initial state (zero weights, initial S_hat, seed, counters)."""
+        self.state[:] = self.initial_state

@@ -1,0 +1,175 @@
+"""Feedforward lead-lag plus PI feedback (thesis chapter 6, eq. 6.1, Table 6.2).
+
+    u(n) = G_ff x(n) - (Kp e(n) + Ki I(n)),  G_ff(z) = K (z - Tz) / (z - Tp),  I(n) = I(n-1) + e(n)
+
+with x the base accelerometer (reference) and e the error (convention e = d + S u). The
+integrator is frozen at a sample where the command saturates and would grow (anti-windup).
+
+Design rule (``settings`` "rule"), at the design frequency f0 (the first target frequency):
+the ideal feedforward is G = -P(f0) / S(f0) (from the identified primary and secondary taps).
+A continuous lead-lag Kc (1 + s/wz) / (1 + s/wp) with its phase extremum at f0 supplies
+arg G (after taking out a sign so that |phase| <= 80 deg), wz = wm / sqrt(a), wp = wm sqrt(a),
+a = (1 + sin phi) / (1 - sin phi), Kc = |G| / sqrt(a); it is discretised by
+``scipy.signal.bilinear`` with frequency pre-warping at f0, so G_ff(f0) = G exactly.
+PI: Kp = kappa / |S(f0)| with kappa = 0.5, Ki = Kp 2 pi (f0 / 10) / fs (integral corner a
+decade below f0); kappa is halved until the loop with the S_hat FIR is stable (roots of
+(1 - z^-1) + S_hat(z) (Kp (1 - z^-1) + Ki) inside the unit circle).
+``settings`` "table-6.2" uses the thesis's rig values for f0 in 2, 4, 6, 8 Hz as printed.
+
+Kind-specific ``params``: [8] K, [9] Tz, [10] Tp, [11] Kp, [12] Ki.
+Kind-specific ``state``: [2] x(n-1), [3] feedforward output y_ff(n-1), [4] integrator I.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import scipy.signal
+
+from design.controllers import rules
+from design.controllers.common import (
+    P_UMAX,
+    S_COUNT,
+    clip,
+    error_ok,
+    finite_number,
+    header_params,
+    response_at,
+    trip,
+    weights_bad,
+)
+from fitting.errors import InputError
+
+FF_K, FF_TZ, FF_TP, FF_KP, FF_KI = 8, 9, 10, 11, 12
+ST_XPREV, ST_YFF, ST_INT = 2, 3, 4
+TABLE_6_2 = {  # f0 Hz: (Tz, Tp, K_ff, P, I) as printed
+    2.0: (0.98, 0.15, 9000.0, 10.0, 0.1),
+    4.0: (0.995, 0.001, 3400.0, 15.0, 0.1),
+    6.0: (0.993, 0.001, 1600.0, 10.0, 0.1),
+    8.0: (0.993, 0.001, 1700.0, 10.0, 0.1),
+}
+MAX_PHASE_RAD = math.radians(80.0)
+
+
+@numba.njit(cache=True)
+def ffpi_kernel(state, params, error, reference, frequency_hz):
+    """Feedforward lead-lag + PI kernel (contract signature); returns the limited command."""
+    state[S_COUNT] += 1.0
+    ok = error_ok(params, error)
+    x = reference
+    if not abs(x) < math.inf:
+        x = 0.0
+        ok = False
+    if not ok:
+        trip(state, params, ST_XPREV, ST_INT + 1)
+    y_ff = params[FF_TP] * state[ST_YFF] + params[FF_K] * (x - params[FF_TZ] * state[ST_XPREV])
+    state[ST_XPREV] = x
+    state[ST_YFF] = y_ff
+    e = error if ok else 0.0
+    integral = state[ST_INT] + e
+    u = y_ff - (params[FF_KP] * e + params[FF_KI] * integral)
+    limit = params[P_UMAX]
+    if abs(u) > limit and abs(integral) > abs(state[ST_INT]):
+        integral = state[ST_INT]
+        u = y_ff - (params[FF_KP] * e + params[FF_KI] * integral)
+    state[ST_INT] = integral
+    if weights_bad(state, params, ST_XPREV, ST_INT + 1):
+        trip(state, params, ST_XPREV, ST_INT + 1)
+        return 0.0
+    return clip(params, u)
+
+
+def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
+    """Return (params, state, integrator (lo, hi)) for a ``ffpi`` controller."""
+    lead = coefficients.get("lead_lag")
+    pi = coefficients.get("pi")
+    if not isinstance(lead, dict):
+        raise InputError(f"{where}.lead_lag: is missing")
+    if not isinstance(pi, dict):
+        raise InputError(f"{where}.pi: is missing")
+    k = finite_number(lead.get("gain"), f"{where}.lead_lag.gain")
+    tz = finite_number(lead.get("zero"), f"{where}.lead_lag.zero")
+    tp = finite_number(lead.get("pole"), f"{where}.lead_lag.pole")
+    if not abs(tp) < 1.0:
+        raise InputError(f"{where}.lead_lag.pole: {tp:g} is not inside the unit circle (unstable)")
+    kp = finite_number(pi.get("kp"), f"{where}.pi.kp", nonneg=True)
+    ki = finite_number(pi.get("ki"), f"{where}.pi.ki", nonneg=True)
+    params = np.array([*header_params("ffpi", fs_hz, limits), k, tz, tp, kp, ki])
+    return params, np.zeros(5), (ST_XPREV, ST_INT + 1)
+
+
+def lead_lag_for(target: complex, f0_hz: float, fs_hz: float) -> tuple[float, float, float]:
+    """Return (K, Tz, Tp) of the bilinear (pre-warped) lead-lag with G_ff(f0) = ``target``."""
+    sign = 1.0
+    phase = float(np.angle(target))
+    if abs(phase) > 0.5 * math.pi:
+        sign = -1.0
+        phase = phase - math.pi if phase > 0 else phase + math.pi
+    phase = max(-MAX_PHASE_RAD, min(MAX_PHASE_RAD, phase))
+    a = (1.0 + math.sin(phase)) / (1.0 - math.sin(phase))
+    wm = 2.0 * fs_hz * math.tan(math.pi * f0_hz / fs_hz)
+    wz = wm / math.sqrt(a)
+    wp = wm * math.sqrt(a)
+    kc = sign * abs(target) / math.sqrt(a)
+    b, den = scipy.signal.bilinear([kc * a, kc * a * wz], [1.0, wp], fs=fs_hz)
+    return float(b[0]), float(-b[1] / b[0]), float(-den[1])
+
+
+def pi_loop_stable(taps: np.ndarray, kp: float, ki: float) -> bool:
+    """True when u = -(Kp e + Ki sum e) around the S_hat FIR is a stable loop."""
+    s = np.asarray(taps, dtype=float)
+    poly = np.zeros(s.size + 1)
+    poly[0] += 1.0
+    poly[1] -= 1.0
+    poly[: s.size] += s * (kp + ki)
+    poly[1 : s.size + 1] -= s * kp
+    poly = np.trim_zeros(poly, "b")
+    if poly.size < 2:
+        return True
+    return bool(np.max(np.abs(np.roots(poly))) < 1.0)
+
+
+def design_ffpi(secondary, primary, frequencies_hz, *, settings: str = "rule") -> tuple[dict, dict]:
+    """Return (coefficients, notes) of a FF+PI controller (see the module docstring)."""
+    fs = float(secondary.fs_hz)
+    taps = np.asarray(secondary.taps, dtype=float)
+    if frequencies_hz is None:
+        raise InputError("frequencies_hz: ffpi needs a design frequency")
+    f = rules.check_frequencies(frequencies_hz, fs, "frequencies_hz")
+    f0 = float(f[0])
+    if settings == "table-6.2":
+        if f0 not in TABLE_6_2:
+            raise InputError(f"frequencies_hz: Table 6.2 has no row for {f0:g} Hz (2, 4, 6, 8)")
+        tz, tp, k, kp, ki = TABLE_6_2[f0]
+        notes = {"rule": "thesis Table 6.2 (rig values as printed)"}
+    elif settings == "rule":
+        if primary is None:
+            raise InputError("primary: ffpi needs --primary (the feedforward is -P/S)")
+        if float(primary.fs_hz) != fs:
+            raise InputError("primary: fs_hz differs from the secondary path's")
+        s0 = complex(response_at(taps, fs, f0)[0])
+        rules.check_gain(taps, fs, [f0], "frequencies_hz")
+        p0 = complex(response_at(np.asarray(primary.taps, dtype=float), fs, f0)[0])
+        k, tz, tp = lead_lag_for(-p0 / s0, f0, fs)
+        kappa = 0.5
+        for _ in range(30):
+            kp = kappa / abs(s0)
+            ki = kp * 2.0 * math.pi * (f0 / 10.0) / fs
+            if pi_loop_stable(taps, kp, ki):
+                break
+            kappa *= 0.5
+        else:
+            kp, ki = 0.0, 0.0
+        notes = {"rule": "lead-lag matched to -P/S at f0 (bilinear, pre-warped); PI kappa rule",
+                 "kappa": kappa, "target_response": [(-p0 / s0).real, (-p0 / s0).imag]}
+    else:
+        raise InputError(f"settings: must be 'rule' or 'table-6.2', got {settings!r}")
+    coefficients = {
+        "design_frequency_hz": f0,
+        "settings": settings,
+        "lead_lag": {"gain": k, "zero": tz, "pole": tp},
+        "pi": {"kp": kp, "ki": ki},
+    }
+    return coefficients, notes

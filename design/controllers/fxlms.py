@@ -1,0 +1,342 @@
+"""Narrow-band FXLMS (thesis section 7.7): one two-weight sub-controller per frequency.
+
+Each sub-controller m synthesises x_m0 = sin(2 pi phi_m), x_m1 = cos(2 pi phi_m) from its own
+phase accumulator phi_m (cycles, advanced by f_m / fs after each sample, so a change of the
+tracked frequency is phase-continuous). The filtered references x'_m0, x'_m1 are the synthesised
+references passed through the S_hat FIR (the thesis's filtered-x, eq. 7.26): this follows any
+change of frequency or of S_hat (on-line modelling) without recomputing a response. With the
+error convention e = d + S u the update is (eq. 7.39/7.40 and 7.48/7.49, erratum applied)
+
+    w_m0 <- (1 - gamma_m) w_m0 - mu_m(n) x'_m0(n) e(n),  w_m1 likewise with x'_m1,
+    u(n) = sum_m w_m0 x_m0(n) + w_m1 x_m1(n),
+
+with mu_m(n) = mu_m (absolute, thesis tables) or mu_m(n) = alpha_m / (x'_m0^2 + x'_m1^2 + floor)
+(normalised, the default rule of ``rules``). Frequencies are fixed (``mode`` "fixed") or
+harmonics h_m of the measured fundamental passed as ``frequency_hz`` (``mode`` "harmonics"; the
+last valid fundamental is held while NaN is passed). A sub-controller whose frequency is not in
+(0, fs/2) outputs nothing and does not adapt.
+
+Kind-specific ``params`` (after the 8-slot header, M sub-controllers, L S_hat taps)
+    [8] M, [9] L, [10] mode (0 fixed, 1 harmonics), [11] normalised (0/1), [12] floor,
+    [13] initial fundamental (NaN if none), [14 + 3m] f_m (Hz) or h_m, [15 + 3m] mu_m or alpha_m,
+    [16 + 3m] 1 - gamma_m, [14 + 3M : 14 + 3M + L] S_hat taps (taps[0] multiplies x(n)).
+Kind-specific ``state`` (after the 2-slot header)
+    [2] fundamental in use (Hz, NaN if none), [3] ring write index p (0..L-1),
+    [4 : 4+M] phases phi_m (cycles, [0, 1)), [4+M : 4+3M] weights w_m0, w_m1 interleaved,
+    [4+3M + 2mL : 4+3M + (2m+1)L] sin history of m, then its cos history (rings of length L,
+    newest sample at p, x(n-k) at (p - k) mod L).
+Per sample: ring index advanced, references synthesised and written, filtered references summed
+over k = 0..L-1 in that order, weights updated (unless the watchdog tripped), output summed over
+m in order, phases advanced. The C runtime follows the same order.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from design.controllers import rules
+from design.controllers.common import (
+    P_FS,
+    P_HEADER,
+    S_COUNT,
+    S_HEADER,
+    TWO_PI,
+    clip,
+    error_ok,
+    finite_array,
+    finite_number,
+    header_params,
+    trip,
+    weights_bad,
+)
+from fitting.errors import InputError
+
+NB_M, NB_L, NB_MODE, NB_NORM, NB_FLOOR, NB_F0 = 8, 9, 10, 11, 12, 13
+NB_CH = 14
+ST_F0, ST_POS, ST_PH = 2, 3, 4
+
+
+def taps_offset(m_count: int) -> int:
+    """Index of the first S_hat tap in ``params``."""
+    return NB_CH + 3 * m_count
+
+
+def weights_range(m_count: int) -> tuple[int, int]:
+    """(lo, hi) of the adaptive weights in ``state``."""
+    return ST_PH + m_count, ST_PH + 3 * m_count
+
+
+def state_length(m_count: int, n_taps: int) -> int:
+    """Length of the narrow-band part of the state."""
+    return ST_PH + 3 * m_count + 2 * m_count * n_taps
+
+
+@numba.njit(cache=True)
+def narrowband_step(state, params, taps, t0, error, frequency_hz, update):
+    """One narrow-band FXLMS sample; S_hat is taps[t0 : t0 + L]; returns the unclipped output."""
+    fs = params[P_FS]
+    m_count = int(params[NB_M])
+    n_taps = int(params[NB_L])
+    harmonics = params[NB_MODE] != 0.0
+    normalised = params[NB_NORM] != 0.0
+    floor = params[NB_FLOOR]
+    if harmonics and frequency_hz > 0.0 and frequency_hz < math.inf:
+        state[ST_F0] = frequency_hz
+    f0 = state[ST_F0]
+    nyquist = 0.5 * fs
+    pos = int(state[ST_POS]) + 1
+    if pos >= n_taps:
+        pos = 0
+    state[ST_POS] = pos
+    w_base = ST_PH + m_count
+    h_base = ST_PH + 3 * m_count
+    y = 0.0
+    for m in range(m_count):
+        pb = NB_CH + 3 * m
+        f = params[pb] * f0 if harmonics else params[pb]
+        active = f > 0.0 and f < nyquist
+        phase = state[ST_PH + m]
+        s = 0.0
+        c = 0.0
+        if active:
+            s = math.sin(TWO_PI * phase)
+            c = math.cos(TWO_PI * phase)
+        hs = h_base + 2 * m * n_taps
+        hc = hs + n_taps
+        state[hs + pos] = s
+        state[hc + pos] = c
+        xs = 0.0
+        xc = 0.0
+        j = pos
+        for k in range(n_taps):
+            xs += taps[t0 + k] * state[hs + j]
+            xc += taps[t0 + k] * state[hc + j]
+            j -= 1
+            if j < 0:
+                j = n_taps - 1
+        wi = w_base + 2 * m
+        if update and active:
+            mu = params[pb + 1]
+            if normalised:
+                mu = mu / (xs * xs + xc * xc + floor)
+            g = mu * error
+            keep = params[pb + 2]
+            state[wi] = keep * state[wi] - g * xs
+            state[wi + 1] = keep * state[wi + 1] - g * xc
+        y += state[wi] * s + state[wi + 1] * c
+        if active:
+            phase += f / fs
+            if phase >= 1.0:
+                phase -= 1.0
+            state[ST_PH + m] = phase
+    return y
+
+
+@numba.njit(cache=True)
+def fxlms_kernel(state, params, error, reference, frequency_hz):
+    """Narrow-band FXLMS kernel (contract signature); returns the limited command."""
+    m_count = int(params[NB_M])
+    lo = ST_PH + m_count
+    hi = ST_PH + 3 * m_count
+    state[S_COUNT] += 1.0
+    ok = error_ok(params, error)
+    if not ok:
+        trip(state, params, lo, hi)
+    y = narrowband_step(state, params, params, NB_CH + 3 * m_count, error, frequency_hz, ok)
+    if weights_bad(state, params, lo, hi):
+        trip(state, params, lo, hi)
+        return 0.0
+    return clip(params, y)
+
+
+# --------------------------------------------------------------- coefficients <-> arrays
+def narrowband_channels(coefficients: dict, where: str) -> tuple[int, np.ndarray]:
+    """Return (mode code, channel values: Hz or harmonic numbers) from the coefficients."""
+    mode = coefficients.get("mode")
+    if mode == "fixed":
+        values = finite_array(coefficients.get("frequencies_hz"), f"{where}.frequencies_hz")
+        return 0, values
+    if mode == "harmonics":
+        values = finite_array(coefficients.get("harmonics"), f"{where}.harmonics")
+        if np.any(values <= 0):
+            raise InputError(f"{where}.harmonics: harmonic numbers must be > 0")
+        return 1, values
+    raise InputError(f"{where}.mode: must be 'fixed' or 'harmonics', got {mode!r}")
+
+
+def validate_narrowband(coefficients: dict, fs_hz: float, where: str) -> dict:
+    """Check the narrow-band coefficients (shapes, finiteness, Nyquist); InputError naming it."""
+    mode, values = narrowband_channels(coefficients, where)
+    m_count = values.size
+    if mode == 0:
+        rules.check_frequencies(values, fs_hz, f"{where}.frequencies_hz")
+    steps = finite_array(coefficients.get("step_sizes"), f"{where}.step_sizes")
+    leak = finite_array(coefficients.get("leakage"), f"{where}.leakage")
+    for name, arr in (("step_sizes", steps), ("leakage", leak)):
+        if arr.size != m_count:
+            raise InputError(
+                f"{where}.{name}: has {arr.size} entries for {m_count} sub-controllers"
+            )
+    if np.any(steps <= 0):
+        raise InputError(f"{where}.step_sizes: must be > 0")
+    if np.any(leak < 0) or np.any(leak >= 1):
+        raise InputError(f"{where}.leakage: must be in [0, 1)")
+    normalised = coefficients.get("step_normalized")
+    if not isinstance(normalised, bool):
+        raise InputError(f"{where}.step_normalized: must be true or false")
+    if normalised and np.any(steps >= 2.0):
+        raise InputError(f"{where}.step_sizes: normalised steps must be < 2 (eq. 7.21)")
+    floor = finite_number(
+        coefficients.get("normalization_floor"), f"{where}.normalization_floor", positive=True
+    )
+    taps = finite_array(coefficients.get("secondary_taps"), f"{where}.secondary_taps")
+    if not np.any(taps):
+        raise InputError(f"{where}.secondary_taps: all zero")
+    declared = coefficients.get("secondary_tap_count")
+    if declared is not None and declared != taps.size:
+        raise InputError(
+            f"{where}.secondary_taps: has {taps.size} taps, secondary_tap_count says {declared}"
+        )
+    f0 = coefficients.get("fundamental_hz")
+    f0 = math.nan if f0 is None else finite_number(f0, f"{where}.fundamental_hz", positive=True)
+    if mode == 0 and not normalised:
+        rules.check_narrowband_steps(steps, taps, fs_hz, values, f"{where}.step_sizes")
+    return {
+        "mode": mode,
+        "values": values,
+        "steps": steps,
+        "keep": 1.0 - leak,
+        "normalised": normalised,
+        "floor": floor,
+        "taps": taps,
+        "f0": f0,
+    }
+
+
+def narrowband_params(checked: dict) -> list[float]:
+    """The kind-specific params slots of a narrow-band controller (layout in the docstring)."""
+    values = checked["values"]
+    out = [
+        float(values.size),
+        float(checked["taps"].size),
+        float(checked["mode"]),
+        1.0 if checked["normalised"] else 0.0,
+        checked["floor"],
+        checked["f0"],
+    ]
+    for v, mu, keep in zip(values, checked["steps"], checked["keep"], strict=True):
+        out += [float(v), float(mu), float(keep)]
+    return out + [float(t) for t in checked["taps"]]
+
+
+def narrowband_state(checked: dict) -> np.ndarray:
+    """A fresh narrow-band state (zero weights and histories, phases at 0)."""
+    m_count = checked["values"].size
+    state = np.zeros(state_length(m_count, checked["taps"].size))
+    state[ST_F0] = checked["f0"]
+    state[ST_POS] = -1.0  # first sample writes ring index 0
+    return state
+
+
+def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
+    """Return (params, state, weights (lo, hi)) for a ``fxlms`` controller."""
+    checked = validate_narrowband(coefficients, fs_hz, where)
+    params = np.array(header_params("fxlms", fs_hz, limits) + narrowband_params(checked))
+    assert params.size == P_HEADER + 6 + 3 * checked["values"].size + checked["taps"].size
+    state = narrowband_state(checked)
+    assert state.size >= S_HEADER
+    return params, state, weights_range(checked["values"].size)
+
+
+# ----------------------------------------------------------------------------- design
+def design_narrowband(
+    secondary,
+    frequencies_hz=None,
+    harmonics=None,
+    step_size=None,
+    *,
+    fundamental_hz=None,
+    time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S,
+    leakage: float = 1e-6,
+) -> tuple[dict, dict]:
+    """Return (coefficients, design notes) of a narrow-band FXLMS on ``secondary``'s taps.
+
+    ``step_size``: None (the rule of ``rules``: normalised, alpha = 2 / (tau fs)), a number or
+    one number per frequency (absolute mu, checked against eq. 7.21), or a thesis table name.
+    """
+    fs = float(secondary.fs_hz)
+    taps = np.asarray(secondary.taps, dtype=float)
+    if taps.size == 0:
+        raise InputError("secondary: the path has no taps")
+    if (frequencies_hz is None) == (harmonics is None):
+        raise InputError("frequencies_hz: give either frequencies or harmonics (exactly one)")
+    if frequencies_hz is not None:
+        design_f = rules.check_frequencies(frequencies_hz, fs, "frequencies_hz")
+        field = "frequencies_hz"
+    else:
+        h = np.atleast_1d(np.asarray(harmonics, dtype=float))
+        if h.size == 0 or not np.all(np.isfinite(h)) or np.any(h <= 0):
+            raise InputError("harmonics: harmonic numbers must be finite and > 0")
+        if fundamental_hz is not None:
+            design_f = rules.check_frequencies(h * float(fundamental_hz), fs, "harmonics")
+        else:
+            design_f = None
+        field = "harmonics"
+    if design_f is not None:
+        rules.check_gain(taps, fs, design_f, field)
+    m_count = design_f.size if design_f is not None else np.atleast_1d(harmonics).size
+    grid = np.linspace(0.0, 0.5 * fs, 2049)
+    peak2 = float(np.max(rules.secondary_gain(taps, fs, grid))) ** 2
+    if step_size is None:
+        alpha = rules.alpha_for_time_constant(time_constant_s, fs)
+        steps = np.full(m_count, alpha)
+        normalised = True
+        rule = (
+            "normalised: mu_k = alpha / |S_hat(f_k)|^2, alpha = 2/(tau fs), "
+            f"tau = {time_constant_s:g} s"
+        )
+    else:
+        if isinstance(step_size, str):
+            if design_f is None:
+                raise InputError("step_size: a thesis table needs fixed frequencies")
+            steps = rules.thesis_steps(step_size, design_f)
+            rule = f"thesis {step_size}"
+        else:
+            steps = np.atleast_1d(np.asarray(step_size, dtype=float))
+            rule = "absolute step sizes given by the user"
+        check_f = design_f if design_f is not None else grid[1:-1]
+        if design_f is None:
+            bound = 2.0 / peak2
+            if np.any(steps >= bound) or np.any(steps <= 0):
+                raise InputError(
+                    f"step_size: above the eq. 7.21 stability bound 2/max|S_hat|^2 = {bound:.3g}"
+                )
+            steps = np.full(m_count, steps[0]) if steps.size == 1 else steps
+        else:
+            steps = rules.check_narrowband_steps(steps, taps, fs, check_f, "step_size")
+        normalised = False
+    coefficients = {
+        "mode": "fixed" if frequencies_hz is not None else "harmonics",
+        "step_normalized": normalised,
+        "step_sizes": steps,
+        "normalization_floor": 1e-4 * peak2,
+        "leakage": np.full(m_count, float(leakage)),
+        "secondary_tap_count": int(taps.size),
+        "secondary_taps": taps,
+        "fundamental_hz": None if fundamental_hz is None else float(fundamental_hz),
+    }
+    if frequencies_hz is not None:
+        coefficients["frequencies_hz"] = design_f
+    else:
+        coefficients["harmonics"] = np.atleast_1d(np.asarray(harmonics, dtype=float))
+    notes = {"step_rule": rule}
+    if design_f is not None:
+        gain = rules.secondary_gain(taps, fs, design_f)
+        notes["design_frequencies_hz"] = design_f
+        notes["secondary_gain_at_frequencies"] = gain
+        notes["eq_7_21_bound"] = 2.0 / gain**2
+        notes["absolute_steps"] = steps / gain**2 if normalised else steps
+    return coefficients, notes

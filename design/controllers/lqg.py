@@ -1,0 +1,301 @@
+"""LQG baseline: steady-state Kalman filter + LQR on the identified S, with a disturbance model.
+
+Plant model. The S_hat taps (taps[k] multiplies u(n-k)) are realised by ERA (Ho-Kalman): the
+leading delay d (taps before the first one reaching 1 % of the peak; taps[0] is never used: the
+loop is strictly causal) becomes a shift chain of d - 1 states, the rest a Hankel-SVD
+realisation whose order keeps 99.99 % of the Hankel singular-value energy (at most 16 states,
+reduced until stable). The same realisation of the primary taps serves as the broadband
+disturbance shaping filter.
+
+Disturbance model. With target frequencies: one harmonic oscillator per frequency (two states,
+rotation by w_k = 2 pi f_k / fs, marginally stable) added to the error. Without frequencies
+(broadband): the primary path's realisation driven by white noise of the reference's power.
+
+Kalman filter (current-estimator form; ``M`` is the FILTER gain x(n|n) = x(n|n-1) + M (e(n) -
+C x(n|n-1)); the predictor gain ``L`` = A M is what python-control's ``dlqe`` returns). Noise
+rule: measurement noise variance 1; oscillator process noise q = (1 / (tau fs))^2 per state,
+which gives the tone estimator a time constant of about tau (the FXLMS rule's tau), plant states
+noise-free. Broadband: process noise = reference power through the primary model, measurement
+noise 1 % of the disturbance power.
+
+LQR (cost sum e^2 + r u^2, so Q = C^T C on the error). Rule: r = rho min_k |S_hat(f_k)|^2 with
+rho = 1e-3 (broadband: the mean of |S_hat|^2 over 0.5-25 Hz), which keeps the cost scale-free
+and limits the steady-state residual of each tone to about rho / (1 + rho). The oscillators are
+uncontrollable, so the LQR Riccati equation is solved on the model with the oscillators damped
+to radius 1 - 1e-4 per sample (a 10 s time constant at 1 kHz), which makes it stabilisable.
+
+Runtime (per sample): innovation i = e - C x_p; x_f = x_p + M i; u = -K x_f, limited;
+x_p <- A x_f + B u (the limited u, so the estimator knows what was applied).
+Kind-specific ``params``: [8] n, [9 : 9+n^2] A (row-major), then B (n), C (n), M (n), K (n).
+Kind-specific ``state``: [2 : 2+n] x_p, [2+n : 2+2n] x_f (work space).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import scipy.linalg
+
+from design.controllers import rules
+from design.controllers.common import (
+    S_COUNT,
+    clip,
+    error_ok,
+    finite_array,
+    finite_number,
+    header_params,
+    trip,
+    weights_bad,
+)
+from fitting.errors import InputError
+
+LQ_N = 8
+LQ_A = 9
+ST_XP = 2
+ERA_MAX_ORDER = 16
+ERA_ENERGY = 0.9999
+LQR_DAMPING = 1.0 - 1e-4
+DEFAULT_RHO = 1e-3
+STABILITY_MARGIN = 1.0 - 1e-9
+
+
+@numba.njit(cache=True)
+def lqg_kernel(state, params, error, reference, frequency_hz):
+    """LQG kernel (contract signature); returns the limited command."""
+    n = int(params[LQ_N])
+    a0 = LQ_A
+    b0 = a0 + n * n
+    c0 = b0 + n
+    m0 = c0 + n
+    k0 = m0 + n
+    xp = ST_XP
+    xf = ST_XP + n
+    state[S_COUNT] += 1.0
+    ok = error_ok(params, error)
+    if not ok:
+        trip(state, params, xp, xp + n)
+    innovation = 0.0
+    if ok:
+        innovation = error
+        for i in range(n):
+            innovation -= params[c0 + i] * state[xp + i]
+    u = 0.0
+    for i in range(n):
+        state[xf + i] = state[xp + i] + params[m0 + i] * innovation
+        u -= params[k0 + i] * state[xf + i]
+    u = clip(params, u)
+    for i in range(n):
+        acc = params[b0 + i] * u
+        row = a0 + i * n
+        for j in range(n):
+            acc += params[row + j] * state[xf + j]
+        state[xp + i] = acc
+    if weights_bad(state, params, xp, xp + n):
+        trip(state, params, xp, xf + n)
+        return 0.0
+    return u
+
+
+# ------------------------------------------------------------------ model building
+def leading_delay(taps: np.ndarray) -> int:
+    """Index of the first tap reaching 1 % of the peak magnitude (at least 1)."""
+    taps = np.asarray(taps, dtype=float)
+    first = int(np.argmax(np.abs(taps) >= 0.01 * np.max(np.abs(taps))))
+    return max(first, 1)
+
+
+def era_realisation(taps: np.ndarray, max_order: int = ERA_MAX_ORDER):
+    """Return (A, B, C) with y(n) = sum_{k>=1} C A^(k-1) B u(n-k) ~ sum_{k>=1} taps[k] u(n-k)."""
+    taps = np.asarray(taps, dtype=float)
+    d = leading_delay(taps)
+    h = taps[d:]
+    rows = max(min(h.size // 2, 100), 2)
+    if h.size < 2 * rows + 1:
+        h = np.concatenate([h, np.zeros(2 * rows + 1 - h.size)])
+    h0 = scipy.linalg.hankel(h[:rows], h[rows - 1 : 2 * rows - 1])
+    h1 = scipy.linalg.hankel(h[1 : rows + 1], h[rows : 2 * rows])
+    u, s, vt = np.linalg.svd(h0)
+    energy = np.cumsum(s**2) / np.sum(s**2)
+    order = int(min(max_order, np.searchsorted(energy, ERA_ENERGY) + 1, s.size))
+    while order >= 1:
+        root = np.sqrt(s[:order])
+        a = (u[:, :order].T @ h1 @ vt[:order].T) / np.outer(root, root)
+        b = root * vt[:order, 0]
+        c = u[0, :order] * root
+        if np.max(np.abs(np.linalg.eigvals(a))) < 1.0:
+            break
+        order -= 1
+    if order < 1:
+        raise InputError("secondary.taps: no stable low-order realisation found")
+    chain = d - 1
+    n = chain + order
+    big_a = np.zeros((n, n))
+    big_b = np.zeros(n)
+    big_c = np.zeros(n)
+    if chain:
+        big_b[0] = 1.0
+        for i in range(1, chain):
+            big_a[i, i - 1] = 1.0
+        big_a[chain:, chain - 1] = b
+    else:
+        big_b[chain:] = b
+    big_a[chain:, chain:] = a
+    big_c[chain:] = c
+    return big_a, big_b, big_c
+
+
+def impulse_of(a: np.ndarray, b: np.ndarray, c: np.ndarray, length: int) -> np.ndarray:
+    """taps of the realisation: taps[0] = 0, taps[k] = C A^(k-1) B."""
+    out = np.zeros(length)
+    x = b.copy()
+    for k in range(1, length):
+        out[k] = c @ x
+        x = a @ x
+    return out
+
+
+def oscillators(frequencies_hz: np.ndarray, fs_hz: float, radius: float = 1.0) -> np.ndarray:
+    """Block-diagonal rotation matrices (radius ``radius``), one 2x2 block per frequency."""
+    blocks = []
+    for f in frequencies_hz:
+        w = 2.0 * math.pi * f / fs_hz
+        blocks.append(radius * np.array([[math.cos(w), -math.sin(w)], [math.sin(w), math.cos(w)]]))
+    return scipy.linalg.block_diag(*blocks)
+
+
+def kalman_filter_gain(a, c, q, r):
+    """Steady-state filter gain M (x(n|n) = x(n|n-1) + M innovation) and predictor P."""
+    p = scipy.linalg.solve_discrete_are(a.T, c.reshape(-1, 1), q, np.array([[r]]))
+    m = p @ c / (c @ p @ c + r)
+    return m, p
+
+
+def lqr_gain(a, b, q, r):
+    """Steady-state LQR gain K (u = -K x) for cost sum x'Qx + r u^2."""
+    p = scipy.linalg.solve_discrete_are(a, b.reshape(-1, 1), q, np.array([[r]]))
+    return (b @ p @ a) / (r + b @ p @ b)
+
+
+def closed_loop_radius(coefficients: dict) -> float:
+    """Spectral radius of the identified plant model in closed loop with the LQG controller."""
+    a = np.asarray(coefficients["A"], dtype=float)
+    b = np.asarray(coefficients["B"], dtype=float)
+    c = np.asarray(coefficients["C"], dtype=float)
+    m = np.asarray(coefficients["M"], dtype=float)
+    k = np.asarray(coefficients["K"], dtype=float)
+    n_p = int(coefficients["plant_order"])
+    n = a.shape[0]
+    a_s, b_s, c_s = a[:n_p, :n_p], b[:n_p], c[:n_p]
+    i_mc = np.eye(n) - np.outer(m, c)
+    a_c = a @ i_mc - np.outer(b, k @ i_mc)
+    b_c = a @ m - b * (k @ m)
+    c_c = -(k @ i_mc)
+    d_c = -(k @ m)
+    top = np.hstack([a_s + d_c * np.outer(b_s, c_s), np.outer(b_s, c_c)])
+    bottom = np.hstack([np.outer(b_c, c_s), a_c])
+    return float(np.max(np.abs(np.linalg.eigvals(np.vstack([top, bottom])))))
+
+
+def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
+    """Return (params, state, estimate (lo, hi)) for a ``lqg`` controller; checks stability."""
+    a = finite_array(coefficients.get("A"), f"{where}.A", ndim=2)
+    n = a.shape[0]
+    if a.shape != (n, n):
+        raise InputError(f"{where}.A: must be square, got shape {a.shape}")
+    vectors = {}
+    for key in ("B", "C", "D", "M", "K", "L"):
+        shape = (1,) if key == "D" else (n,)
+        vectors[key] = finite_array(coefficients.get(key), f"{where}.{key}", shape=shape)
+    if vectors["D"][0] != 0.0:
+        raise InputError(f"{where}.D: must be 0 (the runtime loop is strictly causal)")
+    n_p = coefficients.get("plant_order")
+    if isinstance(n_p, bool) or not isinstance(n_p, int) or not 0 < n_p <= n:
+        raise InputError(f"{where}.plant_order: must be an integer in 1..{n}, got {n_p!r}")
+    if np.max(np.abs(vectors["L"] - a @ vectors["M"])) > 1e-9 * (1 + np.max(np.abs(vectors["L"]))):
+        raise InputError(f"{where}.L: is not A M (the predictor form of the filter gain M)")
+    radius = closed_loop_radius(coefficients)
+    if not radius < STABILITY_MARGIN:
+        raise InputError(
+            f"{where}: the LQG closed loop is unstable (spectral radius {radius:.6g} >= 1)"
+        )
+    params = np.concatenate(
+        [
+            header_params("lqg", fs_hz, limits),
+            [float(n)],
+            a.ravel(),
+            vectors["B"],
+            vectors["C"],
+            vectors["M"],
+            vectors["K"],
+        ]
+    )
+    return params, np.zeros(2 + 2 * n), (ST_XP, ST_XP + n)
+
+
+def design_lqg(
+    secondary,
+    primary=None,
+    frequencies_hz=None,
+    *,
+    time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S,
+    rho: float = DEFAULT_RHO,
+    reference_rms: float = 1.0,
+) -> tuple[dict, dict]:
+    """Return (coefficients, notes) of the LQG baseline (rules in the module docstring)."""
+    fs = float(secondary.fs_hz)
+    taps = np.asarray(secondary.taps, dtype=float)
+    rho = finite_number(rho, "rho", positive=True)
+    a_s, b_s, c_s = era_realisation(taps)
+    n_p = a_s.shape[0]
+    if frequencies_hz is not None:
+        f = rules.check_frequencies(frequencies_hz, fs, "frequencies_hz")
+        gains = rules.check_gain(taps, fs, f, "frequencies_hz")
+        a_d = oscillators(f, fs)
+        a_d_lqr = oscillators(f, fs, LQR_DAMPING)
+        c_d = np.tile([1.0, 0.0], f.size)
+        q_d = np.eye(2 * f.size) * (1.0 / (time_constant_s * fs)) ** 2
+        r_v = 1.0
+        r_u = rho * float(np.min(gains)) ** 2
+        mode = "tones"
+    else:
+        if primary is None:
+            raise InputError("primary: a broadband lqg (no frequencies) needs --primary")
+        a_d, b_d, c_d = era_realisation(np.asarray(primary.taps, dtype=float))
+        a_d_lqr = a_d
+        q_d = np.outer(b_d, b_d) * reference_rms**2
+        r_v = 0.01 * reference_rms**2 * float(np.sum(np.asarray(primary.taps) ** 2))
+        band = np.linspace(0.5, 25.0, 50)
+        r_u = rho * float(np.mean(rules.secondary_gain(taps, fs, band) ** 2))
+        mode = "broadband"
+    a = scipy.linalg.block_diag(a_s, a_d)
+    a_lqr = scipy.linalg.block_diag(a_s, a_d_lqr)
+    b = np.concatenate([b_s, np.zeros(a_d.shape[0])])
+    c = np.concatenate([c_s, c_d])
+    q = scipy.linalg.block_diag(np.zeros((n_p, n_p)), q_d)
+    m, _ = kalman_filter_gain(a, c, q, r_v)
+    k = lqr_gain(a_lqr, b, np.outer(c, c), r_u)
+    coefficients = {
+        "disturbance_model": mode,
+        "frequencies_hz": None if frequencies_hz is None else f,
+        "plant_order": int(n_p),
+        "A": a,
+        "B": b,
+        "C": c,
+        "D": [0.0],
+        "M": m,
+        "L": a @ m,
+        "K": k,
+        "weights": {"lqr_r": r_u, "lqr_q": "C^T C", "kalman_r": r_v,
+                    "kalman_q_disturbance": float(q_d[0, 0]) if mode == "tones" else None},
+    }
+    radius = closed_loop_radius(coefficients)
+    if not radius < STABILITY_MARGIN:
+        raise InputError(f"lqg: the designed closed loop is unstable (radius {radius:.6g})")
+    fit = impulse_of(a_s, b_s, c_s, taps.size)
+    err = float(np.linalg.norm(fit[1:] - taps[1:]) / np.linalg.norm(taps[1:]))
+    notes = {"plant_order": n_p, "era_relative_error": err, "closed_loop_radius": radius,
+             "rule": f"r = rho min|S(f_k)|^2, rho = {rho:g}; q = (1/(tau fs))^2, tau = "
+                     f"{time_constant_s:g} s"}
+    return coefficients, notes

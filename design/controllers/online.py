@@ -1,0 +1,192 @@
+"""Narrow-band FXLMS with on-line secondary path modelling (thesis sections 7.4.2, 7.5, 7.8).
+
+Auxiliary white noise v(n), uniform on [-a, a] (variance a^2 / 3), is added to the FXLMS
+output; S_hat is identified while the controller cancels by the FBLMS kernel of
+``sysid.adaptive`` (``fblms_push(x = v(n), d = e(n))``, its flat state embedded in this
+controller's state), and the filtered references are formed through the current S_hat taps.
+The noise comes from a xorshift64* generator kept in the state, so the C runtime reproduces it
+bit for bit: s ^= s >> 12; s ^= s << 25; s ^= s >> 27; r = s * 0x2545F4914F6CDD1D (mod 2^64);
+u = (r >> 11) 2^-53; v = a (2u - 1).
+
+``params`` = the ``fxlms`` params (kind code 2; S_hat taps = the initial, off-line S_hat), then
+at X = 14 + 3M + L: [X] a (noise half-width), [X+1] seed high 32 bits, [X+2] seed low 32 bits,
+[X+3] reserved, [X+4 : X+9] the FBLMS params of ``sysid.adaptive`` (L, mu0, beta, c, eps).
+``state`` = the ``fxlms`` state, then at Y = 4 + 3M + 2ML: [Y] generator high 32 bits,
+[Y+1] low 32 bits, [Y+2] last noise sample, [Y+3] reserved, [Y+4 : ...] the FBLMS state of
+``sysid.adaptive`` (its weights, i.e. the current S_hat, at Y+8 : Y+8+L).
+Per sample: watchdog check of e, noise drawn, fblms_push(v, e) (e replaced by 0 if the watchdog
+tripped), S_hat checked (non-finite taps or a diverged FBLMS restore the off-line S_hat: one
+event), the narrow-band step through the current S_hat, command = clip(y + v).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from design.controllers import fxlms
+from design.controllers.common import (
+    P_HEADER,
+    S_COUNT,
+    S_EVENTS,
+    clip,
+    error_ok,
+    finite_number,
+    header_params,
+    trip,
+    weights_bad,
+)
+from fitting.errors import InputError
+from sysid import adaptive
+
+FBLMS_HEADER = 4  # sysid.adaptive: [0] pos, [1] blocks, [2] diverged, [3] last e'; then weights
+
+
+def extra_params_offset(m_count: int, n_taps: int) -> int:
+    """Index X of the on-line block in ``params``."""
+    return fxlms.taps_offset(m_count) + n_taps
+
+
+@numba.njit(cache=True)
+def next_uniform(state, i):
+    """Advance the xorshift64* generator kept in state[i], state[i+1]; return u in [0, 1)."""
+    s = (np.uint64(state[i]) << np.uint64(32)) | np.uint64(state[i + 1])
+    s ^= s >> np.uint64(12)
+    s ^= s << np.uint64(25)
+    s ^= s >> np.uint64(27)
+    state[i] = float(s >> np.uint64(32))
+    state[i + 1] = float(s & np.uint64(0xFFFFFFFF))
+    r = s * np.uint64(0x2545F4914F6CDD1D)
+    return float(r >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@numba.njit(cache=True)
+def online_kernel(state, params, error, reference, frequency_hz):
+    """FXLMS with on-line FBLMS modelling (contract signature); returns the limited command."""
+    m_count = int(params[fxlms.NB_M])
+    n_taps = int(params[fxlms.NB_L])
+    t_init = fxlms.NB_CH + 3 * m_count
+    x_off = t_init + n_taps
+    y_off = fxlms.ST_PH + 3 * m_count + 2 * m_count * n_taps
+    lo = fxlms.ST_PH + m_count
+    hi = fxlms.ST_PH + 3 * m_count
+    state[S_COUNT] += 1.0
+    ok = error_ok(params, error)
+    if not ok:
+        trip(state, params, lo, hi)
+    v = params[x_off] * (2.0 * next_uniform(state, y_off) - 1.0)
+    state[y_off + 2] = v
+    f_state = y_off + 4
+    d = error if ok else 0.0
+    adaptive.fblms_push(state[f_state:], params[x_off + 4 : x_off + 9], v, d)
+    taps0 = f_state + FBLMS_HEADER
+    bad = state[f_state + 2] != 0.0
+    for k in range(n_taps):
+        if not abs(state[taps0 + k]) < math.inf:
+            bad = True
+    if bad:
+        state[S_EVENTS] += 1.0
+        for k in range(n_taps):
+            state[taps0 + k] = params[t_init + k]
+        state[f_state + 2] = 0.0
+    y = fxlms.narrowband_step(state, params, state, taps0, error, frequency_hz, ok)
+    if weights_bad(state, params, lo, hi):
+        trip(state, params, lo, hi)
+        return clip(params, v)
+    return clip(params, y + v)
+
+
+def validate_online(coefficients: dict, where: str) -> dict:
+    """Check the on-line modelling block; InputError naming the field."""
+    block = coefficients.get("online")
+    if not isinstance(block, dict):
+        raise InputError(f"{where}.online: is missing")
+    w = f"{where}.online"
+    variance = finite_number(block.get("aux_noise_variance"), f"{w}.aux_noise_variance",
+                             positive=True)
+    seed = block.get("noise_seed")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 < seed < 2**53:
+        raise InputError(f"{w}.noise_seed: must be an integer in [1, 2^53), got {seed!r}")
+    out = {"half_width": math.sqrt(3.0 * variance), "seed": seed}
+    for key, kwargs in (
+        ("fblms_step", {"positive": True}),
+        ("fblms_power_forgetting", {"nonneg": True}),
+        ("fblms_error_weight", {"nonneg": True}),
+        ("fblms_power_floor", {"positive": True}),
+    ):
+        out[key] = finite_number(block.get(key), f"{w}.{key}", **kwargs)
+    if out["fblms_power_forgetting"] >= 1.0:
+        raise InputError(f"{w}.fblms_power_forgetting: must be in [0, 1)")
+    if out["fblms_step"] >= 2.0:
+        raise InputError(f"{w}.fblms_step: must be < 2 (normalised LMS bound mu0/2 < 1)")
+    n_taps = len(coefficients.get("secondary_taps") or [])
+    block_length = block.get("fblms_block_length")
+    if block_length != n_taps:
+        raise InputError(
+            f"{w}.fblms_block_length: {block_length!r} does not equal the {n_taps} S_hat taps"
+        )
+    if n_taps < 2 or n_taps & (n_taps - 1):
+        raise InputError(f"{w}.fblms_block_length: {n_taps} is not a power of two (>= 2)")
+    return out
+
+
+def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
+    """Return (params, state, weights (lo, hi)) for a ``fxlms-online`` controller."""
+    checked = fxlms.validate_narrowband(coefficients, fs_hz, where)
+    extra = validate_online(coefficients, where)
+    n_taps = checked["taps"].size
+    f_params = adaptive.fblms_new_params(
+        n_taps,
+        extra["fblms_step"],
+        extra["fblms_power_forgetting"],
+        extra["fblms_error_weight"],
+        extra["fblms_power_floor"],
+    )
+    seed = extra["seed"]
+    params = np.array(
+        header_params("fxlms-online", fs_hz, limits)
+        + fxlms.narrowband_params(checked)
+        + [extra["half_width"], float(seed >> 32), float(seed & 0xFFFFFFFF), 0.0]
+        + [float(p) for p in f_params]
+    )
+    assert params[fxlms.NB_M] == checked["values"].size and params.size > P_HEADER
+    f_state = adaptive.fblms_new_state(n_taps)
+    f_state[FBLMS_HEADER : FBLMS_HEADER + n_taps] = checked["taps"]
+    state = np.concatenate(
+        [
+            fxlms.narrowband_state(checked),
+            [float(seed >> 32), float(seed & 0xFFFFFFFF), 0.0, 0.0],
+            f_state,
+        ]
+    )
+    return params, state, fxlms.weights_range(checked["values"].size)
+
+
+def shat_range(controller_params: np.ndarray) -> tuple[int, int]:
+    """(lo, hi) of the current S_hat taps inside a ``fxlms-online`` state."""
+    m_count = int(controller_params[fxlms.NB_M])
+    n_taps = int(controller_params[fxlms.NB_L])
+    lo = fxlms.state_length(m_count, n_taps) + 4 + FBLMS_HEADER
+    return lo, lo + n_taps
+
+
+def default_online_block(taps: np.ndarray, aux_noise_error_rms: float, noise_seed: int) -> dict:
+    """The default on-line modelling settings.
+
+    Noise level: the auxiliary noise is set so that its part of the error has r.m.s.
+    ``aux_noise_error_rms`` (error unit) through S_hat: variance = rms^2 / sum(S_hat^2).
+    FBLMS: mu0 = 0.05 (normalised LMS step 0.025), power smoothing 0.9, error-power weight c = 10
+    (engineering notes: the bins that carry the uncancelled tones get a smaller step).
+    """
+    energy = float(np.sum(np.asarray(taps) ** 2))
+    return {
+        "aux_noise_variance": aux_noise_error_rms**2 / energy,
+        "noise_seed": int(noise_seed),
+        "fblms_block_length": int(np.asarray(taps).size),
+        "fblms_step": 0.05,
+        "fblms_power_forgetting": 0.9,
+        "fblms_error_weight": 10.0,
+        "fblms_power_floor": 1e-12,
+    }

@@ -1,0 +1,227 @@
+"""CONTROLLER.json (the canonical, versioned controller file), its checks, C header and .mat.
+
+``write_controller(path, controller)`` validates and writes the document atomically;
+``load_controller(path)`` reads it back and refuses, with a one-line InputError naming the
+field, a file that is truncated or not JSON, has another ``schema_version``, misses a field,
+holds NaN or infinity anywhere, has mismatched shapes (tap counts, matrix sizes), an unstable
+LQG closed loop or an unstable lead-lag. ``c_header(controller)`` and ``mat_dict(controller)``
+carry the same numbers (the flat ``params`` / initial ``state`` the kernels and the C runtime
+use, and the named coefficients) as a C99 header and a MATLAB .mat file.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import re
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import scipy.io
+
+from design.controllers import SCHEMA_VERSION, Controller, plain
+from design.controllers.common import LAYOUT_VERSION
+from fitting.errors import InputError
+from fitting.files import atomic_write_bytes, atomic_write_json, atomic_write_text
+
+SCHEMA_PATH = Path(__file__).with_name("schema") / "controller.schema.json"
+FORMATS = ("c-header", "mat")
+
+
+def schema() -> dict:
+    """The JSON Schema of CONTROLLER.json."""
+    return json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+
+
+def _field(path) -> str:
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def _non_finite(value, path=()):
+    """Return the path of the first non-finite number in ``value``, or None."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return path
+    if isinstance(value, dict):
+        for key, item in value.items():
+            found = _non_finite(item, (*path, key))
+            if found is not None:
+                return found
+    if isinstance(value, list):
+        for index, item in enumerate(value):
+            found = _non_finite(item, (*path, index))
+            if found is not None:
+                return found
+    return None
+
+
+def validate_document(document, where: str = "controller") -> None:
+    """Raise InputError (one line, naming the field) unless the document passes the schema."""
+    if not isinstance(document, dict):
+        raise InputError(f"{where}: expected a JSON object")
+    version = document.get("schema_version")
+    if version is None:
+        raise InputError(f"{where}: schema_version: is missing")
+    if version != SCHEMA_VERSION:
+        raise InputError(
+            f"{where}: schema_version: {version!r} is not supported (this tool reads "
+            f"{SCHEMA_VERSION})"
+        )
+    bad = _non_finite(document)
+    if bad is not None:
+        raise InputError(f"{where}: {_field(bad)}: NaN or infinity is not allowed")
+    validator = jsonschema.Draft202012Validator(schema())
+    errors = sorted(validator.iter_errors(document), key=lambda e: (len(e.absolute_path), e.path))
+    if errors:
+        error = jsonschema.exceptions.best_match(errors)
+        message = error.message.replace("\n", " ")
+        if len(message) > 160:
+            message = message[:157] + "..."
+        raise InputError(f"{where}: {_field(error.absolute_path)}: {message}")
+
+
+def load_controller(path: str | os.PathLike) -> Controller:
+    """Read, validate and build the controller of a CONTROLLER.json; InputError if it fails."""
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{name}: file not found") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{name}: not UTF-8 text") from None
+    try:
+        document = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise InputError(
+            f"{name}: not valid JSON (truncated or corrupt?): {error.msg} at line {error.lineno}"
+        ) from None
+    validate_document(document, name)
+    return Controller(document, name)
+
+
+def controller_from_document(document: dict, where: str = "controller") -> Controller:
+    """Validate ``document`` (a CONTROLLER.json object) and build its controller."""
+    document = plain(document)
+    validate_document(document, where)
+    return Controller(document, where)
+
+
+def write_controller(path: str | os.PathLike, controller: Controller) -> Path:
+    """Validate the controller's document (schema and a rebuild) and write it atomically."""
+    document = controller.config
+    controller_from_document(document, str(path))
+    return atomic_write_json(path, document)
+
+
+# ------------------------------------------------------------------------------ C header
+def _c_number(x: float) -> str:
+    if math.isnan(x):
+        return "NAN"
+    if math.isinf(x):
+        raise InputError("export: refusing to write infinity to a C header")
+    text = repr(float(x))
+    return text if ("." in text or "e" in text or "n" in text) else text + ".0"
+
+
+def _c_array(name: str, values) -> str:
+    values = np.asarray(values, dtype=float).ravel()
+    body = ",\n".join(
+        "    " + ", ".join(_c_number(v) for v in values[i : i + 4])
+        for i in range(0, values.size, 4)
+    )
+    return f"static const double {name}[{values.size}] = {{\n{body}\n}};\n"
+
+
+def _c_name(text: str) -> str:
+    return re.sub(r"[^0-9A-Za-z]+", "_", text).strip("_").upper()
+
+
+def named_arrays(controller: Controller) -> dict[str, np.ndarray]:
+    """The named coefficient arrays (numbers only) of the controller, flattened."""
+    out: dict[str, np.ndarray] = {}
+
+    def walk(prefix: str, value):
+        if isinstance(value, dict):
+            for key, item in value.items():
+                walk(f"{prefix}_{key}" if prefix else key, item)
+            return
+        if isinstance(value, bool) or value is None or isinstance(value, str):
+            return
+        array = np.asarray(value, dtype=float)
+        out[prefix] = array
+
+    walk("", controller.config["coefficients"])
+    return out
+
+
+def c_header(controller: Controller) -> str:
+    """Return a C99 header with the controller's flat arrays and named coefficients."""
+    doc = controller.config
+    guard = "ACTIVESEAT_CONTROLLER_H"
+    lines = [
+        "/* activeseat controller coefficients, generated from CONTROLLER.json: do not edit.",
+        f" * controller: {doc['controller']}, schema_version {doc['schema_version']},"
+        f" tool {doc['provenance'].get('tool_version', '')}",
+        f" * command: {doc['output']['name']} [{doc['output']['unit']}],"
+        f" error: {doc['inputs']['error']['name']} [{doc['inputs']['error']['unit']}]",
+        " * AS_PARAMS and AS_STATE_INIT are the flat arrays of design/controllers (layouts in",
+        " * their docstrings); design/c/activeseat_runtime.c runs them. */",
+        f"#ifndef {guard}",
+        f"#define {guard}",
+        "#include <math.h>",
+        "",
+        f"#define AS_CONTROLLER \"{doc['controller']}\"",
+        f"#define AS_KIND {int(controller.params[0])}",
+        f"#define AS_LAYOUT_VERSION {LAYOUT_VERSION}",
+        f"#define AS_SCHEMA_VERSION {doc['schema_version']}",
+        f"#define AS_FS_HZ {_c_number(controller.fs_hz)}",
+        f"#define AS_COMMAND_LIMIT {_c_number(doc['limits']['command_limit'])}",
+        f"#define AS_ERROR_LIMIT {_c_number(doc['limits']['error_limit'])}",
+        f"#define AS_WEIGHT_LIMIT {_c_number(doc['limits']['weight_limit'])}",
+        f"#define AS_WATCHDOG_SHRINK {_c_number(doc['limits']['watchdog_shrink'])}",
+        f"#define AS_PARAMS_LEN {controller.params.size}",
+        f"#define AS_STATE_LEN {controller.initial_state.size}",
+        "",
+        _c_array("AS_PARAMS", controller.params),
+        _c_array("AS_STATE_INIT", controller.initial_state),
+    ]
+    for name, values in named_arrays(controller).items():
+        cname = "AS_COEF_" + _c_name(name)
+        lines.append(f"#define {cname}_LEN {values.size}")
+        lines.append(_c_array(cname, values))
+    lines.append(f"#endif /* {guard} */")
+    return "\n".join(lines) + "\n"
+
+
+def mat_dict(controller: Controller) -> dict:
+    """Return the variables of the .mat export (flat arrays, limits and named coefficients)."""
+    doc = controller.config
+    out = {
+        "controller": doc["controller"],
+        "schema_version": float(doc["schema_version"]),
+        "fs_hz": float(controller.fs_hz),
+        "params": controller.params.copy(),
+        "state_init": controller.initial_state.copy(),
+        "limits": {k: float(v) for k, v in doc["limits"].items()},
+        "command_unit": doc["output"]["unit"],
+        "error_unit": doc["inputs"]["error"]["unit"],
+    }
+    for name, values in named_arrays(controller).items():
+        out["coef_" + re.sub(r"[^0-9A-Za-z_]", "_", name)] = values
+    return out
+
+
+def export(controller: Controller, fmt: str, path: str | os.PathLike) -> Path:
+    """Write the controller as ``fmt`` ("c-header" or "mat") to ``path`` atomically."""
+    if fmt == "c-header":
+        return atomic_write_text(path, c_header(controller))
+    if fmt == "mat":
+        buffer = io.BytesIO()
+        scipy.io.savemat(buffer, mat_dict(controller), long_field_names=True)
+        return atomic_write_bytes(path, buffer.getvalue())
+    raise InputError(f"--format: must be one of {', '.join(FORMATS)}, got {fmt!r}")

@@ -1,0 +1,73 @@
+"""The runtime loop: a CONTROLLER.json loaded and stepped sample by sample.
+
+``rt = Runtime.load("CONTROLLER.json")``, then per sample
+``u = rt.step(error, reference=None, frequency_hz=None)`` (error: the error accelerometer;
+reference: the base accelerometer where the controller uses one; frequency_hz: a measured
+fundamental where the controller tracks one), ``rt.reset()``, ``rt.config`` and
+``rt.watchdog_events`` (since the last reset). The command is in the unit of the S
+identification input. ``Runtime`` wraps the same :class:`design.controllers.Controller` and the
+same numba kernel that the benchmark's compiled closed loop calls.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numba
+import numpy as np
+
+from design.controllers import Controller
+from design.controllers.kernel import controller_kernel
+from design.export import load_controller
+
+
+@numba.njit(cache=True)
+def _run(state, params, error, reference, frequency_hz, out):
+    for n in range(error.size):
+        out[n] = controller_kernel(state, params, error[n], reference[n], frequency_hz[n])
+
+
+class Runtime:
+    """A controller ready to run, from a CONTROLLER.json or an in-memory controller."""
+
+    def __init__(self, controller: Controller):
+        self.controller = controller
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> Runtime:
+        """Load and validate a CONTROLLER.json (InputError naming the field if it is bad)."""
+        return cls(load_controller(path))
+
+    @property
+    def config(self) -> dict:
+        """The controller's description (the CONTROLLER.json document)."""
+        return self.controller.config
+
+    @property
+    def watchdog_events(self) -> int:
+        """Watchdog events since the last reset."""
+        return self.controller.watchdog_events
+
+    @property
+    def fs_hz(self) -> float:
+        """Sampling rate (Hz) the controller was designed for."""
+        return self.controller.fs_hz
+
+    def step(self, error: float, reference: float | None = None,
+             frequency_hz: float | None = None) -> float:
+        """Run one sample; return the limited command."""
+        return self.controller.step(error, reference, frequency_hz)
+
+    def reset(self) -> None:
+        """Back to the initial state (weights, S_hat, noise seed, counters)."""
+        self.controller.reset()
+
+    def run(self, error, reference=None, frequency_hz=None) -> np.ndarray:
+        """Step through whole arrays (open loop, e.g. a recorded run); return the commands."""
+        e = np.ascontiguousarray(error, dtype=float)
+        nan = np.full(e.size, np.nan)
+        r = nan if reference is None else np.ascontiguousarray(reference, dtype=float)
+        f = nan if frequency_hz is None else np.ascontiguousarray(frequency_hz, dtype=float)
+        out = np.empty(e.size)
+        _run(self.controller.state, self.controller.params, e, r, f, out)
+        return out
