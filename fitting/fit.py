@@ -27,7 +27,7 @@ import numpy as np
 
 from fitting.data import FUNCTIONS, ResponseData
 from fitting.errors import InputError
-from fitting.gof import aligned_phase_deg, gof_table, mean_gof
+from fitting.gof import aligned_phase_deg, gof_table, mean_gof, model_curves
 from fitting.models import Bound, ModelSpec, assemble, frequency_response, reference_gof
 
 IPOPT_OPTIONS = {
@@ -85,7 +85,7 @@ class FitResult:
 # ----------------------------------------------------------------------------- the NLP
 
 
-class _Problem:
+class FitProblem:
     """Symbolic residuals and GOFs of one model on one dataset, built once, reused per start."""
 
     def __init__(self, spec: ModelSpec, data: ResponseData, bounds: Mapping[str, Bound]):
@@ -124,26 +124,65 @@ class _Problem:
             gofs.append(1 - ca.sqrt(ca.sumsqr(residual)))
         self.u, self.ref = u, ref
         self.gof_expr = ca.vertcat(*gofs)
+        self.residual_parts = residuals
         self.residual_expr = ca.vertcat(*residuals)
         self.lbx = np.log([bounds[nm].lower for nm in self.names])
         self.ubx = np.log([bounds[nm].upper for nm in self.names])
         self._solvers: dict = {}
-        self.residual_jacobian = ca.Function(
-            "residual_jacobian", [u, ref], [self.residual_expr, ca.jacobian(self.residual_expr, u)]
-        )
 
-    def solver(self, selection: tuple[str, ...], weights: tuple[float, ...], constrained: bool):
-        """IPOPT solver maximising the weighted mean GOF of ``selection`` (cached)."""
-        key = (selection, weights, constrained)
+    def residual_jacobian(self, x: np.ndarray, ref: np.ndarray) -> tuple[ca.DM, ca.DM]:
+        """Normalised residuals and their Jacobian in log-parameters (AD) at ``x``."""
+        if "jacobian" not in self._solvers:
+            self._solvers["jacobian"] = ca.Function(
+                "residual_jacobian",
+                [self.u, self.ref],
+                [self.residual_expr, ca.jacobian(self.residual_expr, self.u)],
+            )
+        return self._solvers["jacobian"](x, ref)
+
+    def solver(
+        self,
+        selection: tuple[str, ...],
+        weights: tuple[float, ...],
+        constrained: bool,
+        least_squares: bool = False,
+    ):
+        """IPOPT solver maximising the weighted mean GOF of ``selection`` (cached).
+
+        With ``least_squares`` it minimises ``0.5 sum_k w_k (1 - GOF_k)^2`` instead, i.e. half
+        the weighted sum of squared normalised residuals (the form a least-squares solver uses),
+        with IPOPT given the Gauss-Newton Hessian ``J^T J`` of the AD residual Jacobian ``J``.
+        """
+        key = (selection, weights, constrained, least_squares)
         if key not in self._solvers:
             index = [self.keys.index(k) for k in selection]
             wv = np.asarray(weights) / np.sum(weights)
-            objective = -ca.dot(ca.DM(wv), self.gof_expr[index])
+            options = dict(IPOPT_OPTIONS)
+            if least_squares:
+                scaled = ca.vertcat(
+                    *[np.sqrt(weights[j]) * self.residual_parts[i] for j, i in enumerate(index)]
+                )
+                objective = 0.5 * ca.sumsqr(scaled)
+                if not constrained:
+                    options["hess_lag"] = _gauss_newton_hessian(scaled, self.u, ca.vec(self.ref))
+            else:
+                objective = -ca.dot(ca.DM(wv), self.gof_expr[index])
             nlp = {"x": self.u, "p": ca.vec(self.ref), "f": objective}
             if constrained:
                 nlp["g"] = self.gof_expr
-            self._solvers[key] = ca.nlpsol("fit", "ipopt", nlp, IPOPT_OPTIONS)
+            self._solvers[key] = ca.nlpsol("fit", "ipopt", nlp, options)
         return self._solvers[key]
+
+    def normalised_residuals(self, x: np.ndarray) -> np.ndarray:
+        """Residuals of every curve divided by ``|mean| sqrt(N - 2)`` (numpy; GOF_k = 1 - |r_k|)."""
+        response = frequency_response(self.spec, self.parameters(x), self.data.frequency_hz)
+        curves = model_curves(response, self.data)
+        nf = self.data.frequency_hz.size
+        parts = []
+        for key in self.keys:
+            measured = self.data.curves[key]
+            parts.append((measured - curves[key]) / (abs(np.mean(measured)) * np.sqrt(nf - 2)))
+        return np.concatenate(parts)
 
     def parameters(self, x: np.ndarray) -> dict[str, float]:
         return {name: float(np.exp(v)) for name, v in zip(self.names, x, strict=True)}
@@ -158,10 +197,15 @@ class _Problem:
         return np.array(rows).reshape(len(self.phase_keys), self.data.frequency_hz.size)
 
     def solve(
-        self, x0: np.ndarray, selection, weights, lbg: np.ndarray | None = None
+        self,
+        x0: np.ndarray,
+        selection,
+        weights,
+        lbg: np.ndarray | None = None,
+        least_squares: bool = False,
     ) -> tuple[np.ndarray, dict]:
         """Solve from ``x0``, re-solving while the phase offsets change; return x and stats."""
-        solver = self.solver(tuple(selection), tuple(weights), lbg is not None)
+        solver = self.solver(tuple(selection), tuple(weights), lbg is not None, least_squares)
         x = np.clip(np.asarray(x0, dtype=float), self.lbx, self.ubx)
         iterations, status = 0, "not run"
         for _ in range(MAX_PHASE_ROUNDS):
@@ -192,6 +236,18 @@ class _Problem:
             if not np.allclose(nlp_phase, aligned, atol=1e-6, rtol=0):
                 return False
         return True
+
+
+def _gauss_newton_hessian(residual: ca.SX, u: ca.SX, p: ca.SX) -> ca.Function:
+    """IPOPT's Hessian of the Lagrangian for ``0.5 |r|^2``: ``lam_f J^T J`` (upper triangle)."""
+    jac = ca.jacobian(residual, u)
+    lam_f = ca.SX.sym("lam_f")
+    lam_g = ca.SX.sym("lam_g", 0)
+    hess = ca.triu(lam_f * ca.mtimes(jac.T, jac))
+    return ca.Function(
+        "nlp_hess_l", [u, p, lam_f, lam_g], [hess],
+        ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"],
+    )
 
 
 def _response_real(parts: dict, w: ca.SX) -> ca.SX:
@@ -321,7 +377,7 @@ def fit_model(
         if key not in data.keys or not value > 0:
             raise InputError(f"weight {key!r}: not a curve of the data or not positive")
     t0 = time.perf_counter()
-    problem = _Problem(spec, data, bounds)
+    problem = FitProblem(spec, data, bounds)
     x_starts = start_points(bounds, problem.names, starts, seed)
     ref_gof = None
     if mode == "thesis":
@@ -365,7 +421,7 @@ def _weights(selection: Sequence[str], weights: Mapping[str, float]) -> tuple[fl
     return tuple(float(weights.get(k, 1.0)) for k in selection)
 
 
-def _multistart(problem: _Problem, x_starts, selection, weights) -> tuple[np.ndarray, dict]:
+def _multistart(problem: FitProblem, x_starts, selection, weights) -> tuple[np.ndarray, dict]:
     """Best of the starts by the real (recomputed) weighted GOF of ``selection``."""
     w = _weights(selection, weights)
     best, best_score, info = None, -np.inf, {"iterations": 0, "successful_starts": 0}
@@ -380,7 +436,7 @@ def _multistart(problem: _Problem, x_starts, selection, weights) -> tuple[np.nda
     return best, info
 
 
-def _fit_thesis(problem: _Problem, x_starts) -> tuple[np.ndarray, dict, dict]:
+def _fit_thesis(problem: FitProblem, x_starts) -> tuple[np.ndarray, dict, dict]:
     """Section 3.5: fit each function on its own, then average the parameter sets."""
     sets, info = {}, {"iterations": 0, "successful_starts": 0, "status": []}
     for function in FUNCTIONS:
@@ -398,7 +454,7 @@ def _fit_thesis(problem: _Problem, x_starts) -> tuple[np.ndarray, dict, dict]:
     return x, info, sets
 
 
-def _fit_dominate(problem: _Problem, x_starts, weights, ref_gof) -> tuple[np.ndarray, dict]:
+def _fit_dominate(problem: FitProblem, x_starts, weights, ref_gof) -> tuple[np.ndarray, dict]:
     """Maximise the mean GOF s.t. every GOF >= its reference, from the best mean-fit optima."""
     keys = problem.keys
     lbg = np.array(
@@ -431,7 +487,7 @@ def _fit_dominate(problem: _Problem, x_starts, weights, ref_gof) -> tuple[np.nda
     return best, info
 
 
-def _uncertainty(problem: _Problem, x: np.ndarray):
+def _uncertainty(problem: FitProblem, x: np.ndarray):
     """Standard errors, correlations and flags from the residual Jacobian at ``x``.
 
     Residuals are the normalised ones of the GOF (each curve divided by ``|mean| sqrt(N - 2)``),

@@ -1,0 +1,77 @@
+"""Speed of the CasADi/IPOPT joint fit against scipy.optimize.least_squares, one process.
+
+Both minimise the same least-squares objective, ``0.5 sum r^2`` over the normalised residuals
+of the six vertical curves of Table 3.1 (``r = (y_m - y_c) / (|mean y_m| sqrt(N - 2))``, so
+``sum_k (1 - GOF_k)^2``), in the same log-parameters, inside the same Table 3.3 bounds, from the
+same seeded starts. CasADi: IPOPT with the AD gradient and the Gauss-Newton Hessian J^T J of
+the AD residual Jacobian, the symbolic model and solver built once (time counted) and reused
+across starts, phase offsets fixed per solve and re-solved until they settle. scipy: trust-region
+reflective ('trf') with 2-point finite differences on the numpy model of the library (the
+phase unwrapped and aligned on every evaluation). The objective of each best result is
+recomputed with the same numpy residual function.
+
+Usage: python benchmarks/fit_speed.py [--starts N] [--seed S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from fitting.compare import target_data
+from fitting.fit import FitProblem, start_points
+from fitting.models import load_model
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--starts", type=int, default=8)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+
+    spec = load_model("gan2015-vertical")
+    data = target_data("vertical")
+    t0 = time.perf_counter()
+    problem = FitProblem(spec, data, spec.bounds)  # symbolic model and solver, built once
+    keys, weights = data.keys, (1.0,) * len(data.keys)
+    problem.solver(keys, weights, False, least_squares=True)
+    build_s = time.perf_counter() - t0
+    starts = start_points(spec.bounds, problem.names, args.starts, args.seed)
+
+    def objective(x: np.ndarray) -> float:
+        r = problem.normalised_residuals(x)
+        return 0.5 * float(r @ r)
+
+    casadi_best = np.inf
+    for x0 in starts:
+        x, _ = problem.solve(x0, keys, weights, least_squares=True)
+        casadi_best = min(casadi_best, objective(x))
+    casadi_s = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    scipy_best, evaluations = np.inf, 0
+    for x0 in starts:
+        result = least_squares(
+            problem.normalised_residuals, x0, bounds=(problem.lbx, problem.ubx),
+            method="trf", jac="2-point",
+        )
+        evaluations += result.nfev
+        scipy_best = min(scipy_best, objective(result.x))
+    scipy_s = time.perf_counter() - t0
+
+    print(f"starts: {args.starts} (seed {args.seed}), parameters: {len(problem.names)}")
+    print(f"casadi/ipopt: {casadi_s:.3f} s (of which building {build_s:.3f} s), "
+          f"best objective {casadi_best:.6g}")
+    print(f"scipy trf   : {scipy_s:.3f} s, best objective {scipy_best:.6g} "
+          f"({evaluations} residual evaluations, Jacobians not counted)")
+    print(
+        f"speedup={scipy_s / casadi_s:.1f} objective_casadi={casadi_best:.6g} "
+        f"objective_scipy={scipy_best:.6g}"
+    )
+
+
+if __name__ == "__main__":
+    main()
