@@ -35,7 +35,7 @@ def run_fitting_stage(out_dir: str | Path, quick: bool = False) -> dict:
     """
     t0 = time.perf_counter()
     out = Path(out_dir) / "fitting"
-    starts = 3 if quick else 12
+    starts = 2 if quick else 10
     summary: dict = {"fits": {}, "comparison": {}, "tables": {}, "plots": {}}
     joint_mean = {}
     for direction, mode, objective in FIT_RUNS:
