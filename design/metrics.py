@@ -1,0 +1,141 @@
+"""Benchmark metrics: tone attenuation, ISO 2631-1 Wk weighting, r.m.s. and VDV, settling time.
+
+Wk (ISO 2631-1 / ISO 8041-1 Table 3): H = Hh Hl Ht Hs with f1 0.4, f2 100 Hz (band limits,
+Q 1/sqrt 2), f3 = f4 12.5 Hz, Q4 0.63 (acceleration-velocity transition), f5 2.37 Hz, Q5 0.91,
+f6 3.35 Hz, Q6 0.91 (upward step), K = 1. The digital filter is the bilinear transform of each
+section with its corner frequencies pre-warped (w -> 2 fs tan(w / (2 fs))), so every corner is
+exact; at 1 kHz the digital magnitude is within 2 % of the analog one up to 80 Hz (tested).
+
+Attenuation at a tone: the amplitude of a least-squares sine/cosine fit at the exact target
+frequency over a steady window, uncontrolled against controlled: 20 log10(A_off / A_on).
+Broadband attenuation at a frequency: the ratio of Welch spectra averaged over +-1 Hz.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.signal
+
+from fitting.errors import InputError
+
+WK_CORNERS_HZ = {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "q4": 0.63,
+                 "f5": 2.37, "q5": 0.91, "f6": 3.35, "q6": 0.91}
+
+
+def _wk_sections(w: dict[str, float]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Wk as four analog sections (num, den) in s (rad/s), corner values in rad/s."""
+    w1, w2, w3, w4, w5, w6 = (w[k] for k in ("w1", "w2", "w3", "w4", "w5", "w6"))
+    q4, q5, q6 = WK_CORNERS_HZ["q4"], WK_CORNERS_HZ["q5"], WK_CORNERS_HZ["q6"]
+    high = (np.array([1.0, 0.0, 0.0]), np.array([1.0, math.sqrt(2) * w1, w1**2]))
+    low = (np.array([w2**2]), np.array([1.0, math.sqrt(2) * w2, w2**2]))
+    transition = (np.array([w4**2 / w3, w4**2]), np.array([1.0, w4 / q4, w4**2]))
+    # (1 + s/(Q5 w5) + (s/w5)^2) / (1 + s/(Q6 w6) + (s/w6)^2) * (w5/w6)^2
+    step = (np.array([1.0, w5 / q5, w5**2]), np.array([1.0, w6 / q6, w6**2]))
+    return [high, low, transition, step]
+
+
+def _corners_rad(fs_hz: float | None) -> dict[str, float]:
+    out = {}
+    for key in ("f1", "f2", "f3", "f4", "f5", "f6"):
+        w = 2 * math.pi * WK_CORNERS_HZ[key]
+        if fs_hz is not None:
+            w = 2 * fs_hz * math.tan(w / (2 * fs_hz))
+        out["w" + key[1]] = w
+    return out
+
+
+def wk_analog_response(frequency_hz) -> np.ndarray:
+    """Complex analog Wk response at ``frequency_hz``."""
+    s = 2j * np.pi * np.asarray(frequency_hz, dtype=float)
+    h = np.ones_like(s)
+    for num, den in _wk_sections(_corners_rad(None)):
+        h = h * np.polyval(num, s) / np.polyval(den, s)
+    return h
+
+
+def wk_sos(fs_hz: float) -> np.ndarray:
+    """Digital Wk filter as second-order sections (bilinear with pre-warped corners)."""
+    if not (math.isfinite(fs_hz) and fs_hz > 2 * WK_CORNERS_HZ["f2"]):
+        raise InputError(f"Wk filter: sampling rate must exceed 200 Hz, got {fs_hz}")
+    sos = []
+    for num, den in _wk_sections(_corners_rad(fs_hz)):
+        b, a = scipy.signal.bilinear(num, den, fs=fs_hz)
+        b = np.concatenate([b, np.zeros(3 - b.size)])
+        a = np.concatenate([a, np.zeros(3 - a.size)])
+        sos.append(np.concatenate([b / a[0], a / a[0]]))
+    return np.array(sos)
+
+
+def wk_filter(acceleration_m_s2, fs_hz: float) -> np.ndarray:
+    """Wk-weighted acceleration a_w (m/s^2)."""
+    return scipy.signal.sosfilt(wk_sos(fs_hz), np.asarray(acceleration_m_s2, dtype=float))
+
+
+def rms(x) -> float:
+    """Root mean square."""
+    x = np.asarray(x, dtype=float)
+    return float(np.sqrt(np.mean(x * x))) if x.size else float("nan")
+
+
+def vdv(acceleration_m_s2, fs_hz: float) -> float:
+    """Vibration dose value (integral of a^4 dt)^(1/4) in m/s^1.75 (rectangle rule)."""
+    a = np.asarray(acceleration_m_s2, dtype=float)
+    return float((np.sum(a**4) / fs_hz) ** 0.25)
+
+
+def tone_amplitude(x, fs_hz: float, frequency_hz: float) -> float:
+    """Amplitude of the least-squares sine/cosine (plus offset) fit at ``frequency_hz``."""
+    x = np.asarray(x, dtype=float)
+    t = np.arange(x.size) / fs_hz
+    w = 2 * np.pi * frequency_hz
+    basis = np.column_stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)])
+    coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
+    return float(math.hypot(coef[0], coef[1]))
+
+
+def attenuation_db(off, on, fs_hz: float, frequency_hz: float, broadband: bool = False) -> float:
+    """Attenuation (dB, positive = reduced) of ``on`` against ``off`` at ``frequency_hz``."""
+    if broadband:
+        nper = int(min(len(off), 4 * fs_hz))
+        f, p_off = scipy.signal.welch(off, fs=fs_hz, nperseg=nper)
+        _, p_on = scipy.signal.welch(on, fs=fs_hz, nperseg=nper)
+        band = np.abs(f - frequency_hz) <= 1.0
+        return float(10 * np.log10(np.mean(p_off[band]) / max(np.mean(p_on[band]), 1e-300)))
+    a_off = tone_amplitude(off, fs_hz, frequency_hz)
+    a_on = tone_amplitude(on, fs_hz, frequency_hz)
+    return float(20 * np.log10(a_off / max(a_on, 1e-300)))
+
+
+def attenuation_track(off, on, fs_hz: float, frequencies_hz, window_s: float = 1.0,
+                      hop_s: float = 0.25) -> tuple[np.ndarray, np.ndarray]:
+    """Sliding-window attenuation (dB) of the summed tone power; returns (t_s, dB).
+
+    t_s is the window's end time relative to the start of the record.
+    """
+    nwin = round(window_s * fs_hz)
+    hop = round(hop_s * fs_hz)
+    ends = np.arange(nwin, len(on) + 1, hop)
+    out = np.empty(ends.size)
+    for i, e in enumerate(ends):
+        p_off = sum(tone_amplitude(off[e - nwin:e], fs_hz, f) ** 2 for f in frequencies_hz)
+        p_on = sum(tone_amplitude(on[e - nwin:e], fs_hz, f) ** 2 for f in frequencies_hz)
+        out[i] = 10 * np.log10(p_off / max(p_on, 1e-300))
+    return ends / fs_hz, out
+
+
+def settling_time(t_s: np.ndarray, att_db: np.ndarray, final_db: float,
+                  tolerance_db: float = 3.0) -> float:
+    """First time after which the attenuation stays within ``tolerance_db`` of ``final_db``.
+
+    Returns NaN-free values: the end of the track when it never settles.
+    """
+    ok = att_db >= final_db - tolerance_db
+    if ok.size == 0:
+        return float("nan")
+    bad = np.flatnonzero(~ok)
+    if bad.size == 0:
+        return float(t_s[0])
+    last_bad = bad[-1]
+    return float(t_s[last_bad + 1]) if last_bad + 1 < t_s.size else float(t_s[-1])

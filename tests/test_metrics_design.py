@@ -1,0 +1,45 @@
+"""Benchmark metrics: ISO 2631-1 Wk check values, VDV of a sine, tone attenuation."""
+
+import numpy as np
+import pytest
+import scipy.signal
+
+from design import metrics
+
+CHECK = [(1.0, 0.4825), (6.31, 1.054), (12.59, 0.8989), (79.4, 0.1339)]
+
+
+@pytest.mark.parametrize(("f", "value"), CHECK)
+def test_wk_analog_check_values(f, value):
+    assert abs(metrics.wk_analog_response(f)) == pytest.approx(value, rel=1e-3)
+
+
+@pytest.mark.parametrize(("f", "value"), CHECK)
+def test_wk_digital_within_two_percent(f, value):
+    _, h = scipy.signal.sosfreqz(metrics.wk_sos(1000.0), worN=[f], fs=1000.0)
+    assert abs(h[0]) == pytest.approx(value, rel=0.02)
+
+
+def test_vdv_of_sine():
+    fs, amp, dur = 1000.0, 2.0, 10.0
+    t = np.arange(int(fs * dur)) / fs
+    a = amp * np.sin(2 * np.pi * 5 * t)
+    assert metrics.vdv(a, fs) == pytest.approx(amp * (3 * dur / 8) ** 0.25, rel=1e-3)
+    assert metrics.rms(a) == pytest.approx(amp / np.sqrt(2), rel=1e-3)
+
+
+def test_attenuation_of_synthetic_tones():
+    fs = 1000.0
+    t = np.arange(5000) / fs
+    rng = np.random.default_rng(0)
+    off = np.sin(2 * np.pi * 6 * t) + 0.5 * np.sin(2 * np.pi * 12 * t)
+    on = 0.01 * np.sin(2 * np.pi * 6 * t + 1) + 0.5 * np.sin(2 * np.pi * 12 * t)
+    on = on + 1e-3 * rng.standard_normal(t.size)
+    assert metrics.attenuation_db(off, on, fs, 6.0) == pytest.approx(40.0, abs=0.5)
+    assert metrics.attenuation_db(off, on, fs, 12.0) == pytest.approx(0.0, abs=0.1)
+
+
+def test_settling_time():
+    t = np.arange(10.0)
+    att = np.array([0, 5, 10, 19, 21, 16, 19, 20, 20, 20.0])
+    assert metrics.settling_time(t, att, 20.0) == 6.0
