@@ -1,0 +1,375 @@
+/* activeseat reference runtime (C99): see activeseat_runtime.h. */
+#include "activeseat_runtime.h"
+
+#include <math.h>
+#include <stdint.h>
+
+/* params header (design/controllers/common.py) */
+#define P_KIND 0
+#define P_FS 2
+#define P_UMAX 3
+#define P_EMAX 4
+#define P_WMAX 5
+#define P_SHRINK 6
+#define S_EVENTS 0
+#define S_COUNT 1
+/* narrow-band block (design/controllers/fxlms.py) */
+#define NB_M 8
+#define NB_L 9
+#define NB_MODE 10
+#define NB_NORM 11
+#define NB_FLOOR 12
+#define NB_CH 14
+#define ST_F0 2
+#define ST_POS 3
+#define ST_PH 4
+/* FBLMS (sysid/adaptive.py) */
+#define FB_HEADER 4
+#define FB_DIVERGED_LEVEL 1e100
+
+static const double TWO_PI = 6.283185307179586;
+
+static int error_ok(const double *params, double error)
+{
+    return fabs(error) <= params[P_EMAX];
+}
+
+static void trip(double *state, const double *params, long lo, long hi)
+{
+    long i;
+    double shrink = params[P_SHRINK];
+    state[S_EVENTS] += 1.0;
+    for (i = lo; i < hi; i++) {
+        double w = state[i] * shrink;
+        state[i] = (fabs(w) < INFINITY) ? w : 0.0;
+    }
+}
+
+static int weights_bad(const double *state, const double *params, long lo, long hi)
+{
+    long i;
+    double limit = params[P_WMAX];
+    for (i = lo; i < hi; i++) {
+        if (!(fabs(state[i]) <= limit)) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+static double clip(const double *params, double u)
+{
+    double limit = params[P_UMAX];
+    if (!(fabs(u) < INFINITY)) {
+        return 0.0;
+    }
+    if (u > limit) {
+        return limit;
+    }
+    if (u < -limit) {
+        return -limit;
+    }
+    return u;
+}
+
+/* design/controllers/fxlms.py: narrowband_step; S_hat = taps[t0 .. t0+L-1]. */
+static double narrowband_step(double *state, const double *params, const double *taps,
+                              long t0, double error, double frequency_hz, int update)
+{
+    double fs = params[P_FS];
+    long m_count = (long)params[NB_M];
+    long n_taps = (long)params[NB_L];
+    int harmonics = params[NB_MODE] != 0.0;
+    int normalised = params[NB_NORM] != 0.0;
+    double floor_ = params[NB_FLOOR];
+    double f0, nyquist = 0.5 * fs, y = 0.0;
+    long pos, w_base, h_base, m;
+    if (harmonics && frequency_hz > 0.0 && frequency_hz < INFINITY) {
+        state[ST_F0] = frequency_hz;
+    }
+    f0 = state[ST_F0];
+    pos = (long)state[ST_POS] + 1;
+    if (pos >= n_taps) {
+        pos = 0;
+    }
+    state[ST_POS] = (double)pos;
+    w_base = ST_PH + m_count;
+    h_base = ST_PH + 3 * m_count;
+    for (m = 0; m < m_count; m++) {
+        long pb = NB_CH + 3 * m;
+        double f = harmonics ? params[pb] * f0 : params[pb];
+        int active = f > 0.0 && f < nyquist;
+        double phase = state[ST_PH + m];
+        double s = 0.0, c = 0.0, xs = 0.0, xc = 0.0;
+        long hs = h_base + 2 * m * n_taps;
+        long hc = hs + n_taps;
+        long j = pos, k, wi;
+        if (active) {
+            s = sin(TWO_PI * phase);
+            c = cos(TWO_PI * phase);
+        }
+        state[hs + pos] = s;
+        state[hc + pos] = c;
+        for (k = 0; k < n_taps; k++) {
+            xs += taps[t0 + k] * state[hs + j];
+            xc += taps[t0 + k] * state[hc + j];
+            j -= 1;
+            if (j < 0) {
+                j = n_taps - 1;
+            }
+        }
+        wi = w_base + 2 * m;
+        if (update && active) {
+            double mu = params[pb + 1], g, keep;
+            if (normalised) {
+                mu = mu / (xs * xs + xc * xc + floor_);
+            }
+            g = mu * error;
+            keep = params[pb + 2];
+            state[wi] = keep * state[wi] - g * xs;
+            state[wi + 1] = keep * state[wi + 1] - g * xc;
+        }
+        y += state[wi] * s + state[wi + 1] * c;
+        if (active) {
+            phase += f / fs;
+            if (phase >= 1.0) {
+                phase -= 1.0;
+            }
+            state[ST_PH + m] = phase;
+        }
+    }
+    return y;
+}
+
+static double fxlms_step(double *state, const double *params, double error,
+                         double frequency_hz)
+{
+    long m_count = (long)params[NB_M];
+    long lo = ST_PH + m_count, hi = ST_PH + 3 * m_count;
+    int ok;
+    double y;
+    state[S_COUNT] += 1.0;
+    ok = error_ok(params, error);
+    if (!ok) {
+        trip(state, params, lo, hi);
+    }
+    y = narrowband_step(state, params, params, NB_CH + 3 * m_count, error, frequency_hz, ok);
+    if (weights_bad(state, params, lo, hi)) {
+        trip(state, params, lo, hi);
+        return 0.0;
+    }
+    return clip(params, y);
+}
+
+/* ------------------------------------------------------------------ FFT (radix 2) */
+/* In-place complex FFT of n = 2^k points (re, im), sign -1 forward, +1 inverse (unscaled). */
+static void fft(double *re, double *im, long n, int sign)
+{
+    long i, j, len;
+    for (i = 1, j = 0; i < n; i++) {
+        long bit = n >> 1;
+        for (; j & bit; bit >>= 1) {
+            j ^= bit;
+        }
+        j ^= bit;
+        if (i < j) {
+            double t = re[i];
+            re[i] = re[j];
+            re[j] = t;
+            t = im[i];
+            im[i] = im[j];
+            im[j] = t;
+        }
+    }
+    for (len = 2; len <= n; len <<= 1) {
+        long half = len >> 1, start, k;
+        for (k = 0; k < half; k++) {
+            double angle = sign * TWO_PI * (double)k / (double)len;
+            double wr = cos(angle), wi = sin(angle);
+            for (start = 0; start < n; start += len) {
+                long a = start + k, b = a + half;
+                double tr = re[b] * wr - im[b] * wi;
+                double ti = re[b] * wi + im[b] * wr;
+                re[b] = re[a] - tr;
+                im[b] = im[a] - ti;
+                re[a] += tr;
+                im[a] += ti;
+            }
+        }
+    }
+}
+
+/* sysid/adaptive.py: _fblms_update (block completed). work: 4 * 2L doubles. */
+static void fblms_update(double *st, const double *fp, double *work)
+{
+    long n_taps = (long)fp[0], n = 2 * n_taps, i, j;
+    double mu0 = fp[1], beta = fp[2], c = fp[3], eps = fp[4];
+    long w0 = FB_HEADER, x0 = w0 + n_taps, e0 = x0 + 2 * n_taps;
+    long px0 = e0 + n_taps, pe0 = px0 + n_taps + 1;
+    double *xr = work, *xi = work + n, *er = work + 2 * n, *ei = work + 3 * n;
+    int first = st[1] == 0.0;
+    for (i = 0; i < n; i++) {
+        xr[i] = st[x0 + i];
+        xi[i] = 0.0;
+        er[i] = i < n_taps ? 0.0 : st[e0 + i - n_taps];
+        ei[i] = 0.0;
+    }
+    fft(xr, xi, n, -1);
+    fft(er, ei, n, -1);
+    for (i = 0; i <= n_taps; i++) {
+        double px = xr[i] * xr[i] + xi[i] * xi[i];
+        double pe = er[i] * er[i] + ei[i] * ei[i];
+        double mu_i, a, b, gr, gi;
+        if (first) {
+            st[px0 + i] = px;
+            st[pe0 + i] = pe;
+        } else {
+            st[px0 + i] = beta * st[px0 + i] + (1.0 - beta) * px;
+            st[pe0 + i] = beta * st[pe0 + i] + (1.0 - beta) * pe;
+        }
+        mu_i = mu0 / (st[px0 + i] + c * st[pe0 + i] + eps);
+        a = mu_i * xr[i];
+        b = mu_i * (-xi[i]);
+        gr = a * er[i] - b * ei[i];
+        gi = a * ei[i] + b * er[i];
+        er[i] = gr;
+        ei[i] = gi;
+    }
+    /* irfft: Hermitian extension, imaginary parts of bins 0 and L ignored */
+    ei[0] = 0.0;
+    ei[n_taps] = 0.0;
+    for (i = 1; i < n_taps; i++) {
+        er[n - i] = er[i];
+        ei[n - i] = -ei[i];
+    }
+    fft(er, ei, n, 1);
+    for (j = 0; j < n_taps; j++) {
+        st[w0 + j] += er[j] / (double)n;
+        st[x0 + j] = st[x0 + n_taps + j];
+    }
+    st[1] += 1.0;
+}
+
+/* sysid/adaptive.py: fblms_push. */
+static double fblms_push(double *st, const double *fp, double x, double d, double *work)
+{
+    long n_taps = (long)fp[0], j;
+    long w0 = FB_HEADER, x0 = w0 + n_taps, e0 = x0 + 2 * n_taps;
+    long pos = (long)st[0], cur = x0 + n_taps + pos;
+    double y = 0.0, e;
+    st[cur] = x;
+    for (j = 0; j < n_taps; j++) {
+        y += st[w0 + j] * st[cur - j];
+    }
+    e = d - y;
+    st[3] = e;
+    if (st[2] == 0.0 && !(fabs(e) < FB_DIVERGED_LEVEL)) {
+        st[2] = 1.0;
+    }
+    st[e0 + pos] = e;
+    pos += 1;
+    if (pos == n_taps) {
+        pos = 0;
+        if (st[2] == 0.0) {
+            fblms_update(st, fp, work);
+        } else {
+            for (j = 0; j < n_taps; j++) {
+                st[x0 + j] = st[x0 + n_taps + j];
+            }
+        }
+    }
+    st[0] = (double)pos;
+    return e;
+}
+
+/* design/controllers/online.py: next_uniform (xorshift64*). */
+static double next_uniform(double *state, long i)
+{
+    uint64_t s = ((uint64_t)state[i] << 32) | (uint64_t)state[i + 1];
+    uint64_t r;
+    s ^= s >> 12;
+    s ^= s << 25;
+    s ^= s >> 27;
+    state[i] = (double)(s >> 32);
+    state[i + 1] = (double)(s & UINT64_C(0xFFFFFFFF));
+    r = s * UINT64_C(0x2545F4914F6CDD1D);
+    return (double)(r >> 11) * (1.0 / 9007199254740992.0);
+}
+
+static double online_step(double *state, const double *params, double error,
+                          double frequency_hz, double *work)
+{
+    long m_count = (long)params[NB_M], n_taps = (long)params[NB_L];
+    long t_init = NB_CH + 3 * m_count;
+    long x_off = t_init + n_taps;
+    long y_off = ST_PH + 3 * m_count + 2 * m_count * n_taps;
+    long lo = ST_PH + m_count, hi = ST_PH + 3 * m_count;
+    long f_state = y_off + 4, taps0, k;
+    int ok, bad;
+    double v, d, y;
+    state[S_COUNT] += 1.0;
+    ok = error_ok(params, error);
+    if (!ok) {
+        trip(state, params, lo, hi);
+    }
+    v = params[x_off] * (2.0 * next_uniform(state, y_off) - 1.0);
+    state[y_off + 2] = v;
+    d = ok ? error : 0.0;
+    fblms_push(state + f_state, params + x_off + 4, v, d, work);
+    taps0 = f_state + FB_HEADER;
+    bad = state[f_state + 2] != 0.0;
+    for (k = 0; k < n_taps; k++) {
+        if (!(fabs(state[taps0 + k]) < INFINITY)) {
+            bad = 1;
+        }
+    }
+    if (bad) {
+        state[S_EVENTS] += 1.0;
+        for (k = 0; k < n_taps; k++) {
+            state[taps0 + k] = params[t_init + k];
+        }
+        state[f_state + 2] = 0.0;
+    }
+    y = narrowband_step(state, params, state, taps0, error, frequency_hz, ok);
+    if (weights_bad(state, params, lo, hi)) {
+        trip(state, params, lo, hi);
+        return clip(params, v);
+    }
+    return clip(params, y + v);
+}
+
+size_t as_work_length(const double *params)
+{
+    if ((long)params[P_KIND] == 2) {
+        return (size_t)(8.0 * params[NB_L]);
+    }
+    return 1;
+}
+
+void as_reset(double *state, const double *state_init, size_t state_len)
+{
+    size_t i;
+    for (i = 0; i < state_len; i++) {
+        state[i] = state_init[i];
+    }
+}
+
+double as_step(double *state, const double *params, double error, double reference,
+               double frequency_hz, double *work)
+{
+    long kind = (long)params[P_KIND];
+    (void)reference;
+    if (kind == 1) {
+        return fxlms_step(state, params, error, frequency_hz);
+    }
+    if (kind == 2) {
+        return online_step(state, params, error, frequency_hz, work);
+    }
+    state[S_EVENTS] += 1.0;
+    return 0.0;
+}
+
+double as_watchdog_events(const double *state)
+{
+    return state[S_EVENTS];
+}

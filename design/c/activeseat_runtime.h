@@ -1,0 +1,29 @@
+/* activeseat reference runtime (C99): narrow-band FXLMS and FXLMS with on-line FBLMS
+ * secondary path modelling, running the flat params/state arrays exported by
+ * `activeseat export CONTROLLER.json --format c-header` (AS_PARAMS, AS_STATE_INIT).
+ *
+ * The layouts are those of design/controllers/common.py, fxlms.py, online.py and
+ * sysid/adaptive.py; the order of every floating-point operation follows the numba kernels so
+ * that the commands agree to rounding. No allocation: the caller owns state and work space.
+ */
+#ifndef ACTIVESEAT_RUNTIME_H
+#define ACTIVESEAT_RUNTIME_H
+
+#include <stddef.h>
+
+/* Number of doubles of work space as_step needs for these params (FFT buffers of FBLMS). */
+size_t as_work_length(const double *params);
+
+/* Copy the initial state (AS_STATE_INIT) into state: the runtime's reset. */
+void as_reset(double *state, const double *state_init, size_t state_len);
+
+/* One sample: error (error sensor), reference (NaN if none), frequency_hz (measured
+ * fundamental, NaN if none). Returns the limited command. Returns 0 and counts a watchdog
+ * event for a controller kind this runtime does not implement. */
+double as_step(double *state, const double *params, double error, double reference,
+               double frequency_hz, double *work);
+
+/* Watchdog events since the last reset. */
+double as_watchdog_events(const double *state);
+
+#endif /* ACTIVESEAT_RUNTIME_H */
