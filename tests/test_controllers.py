@@ -288,3 +288,22 @@ def test_broadband_fxlms_reduces_a_multitone_disturbance():
         assert tone_db(d, f, 14000) - tone_db(e, f, 14000) > 10.0
     assert ctrl.watchdog_events == 0
     assert math.isfinite(ctrl.step(0.0, math.nan)) and ctrl.watchdog_events == 1
+
+
+def test_online_watchdog_restores_a_corrupted_s_hat_and_noise_is_reproducible():
+    from design.controllers import online
+
+    ctrl = design_controller("fxlms-online", path(S_TAPS), frequencies_hz=[6.0])
+    first = [ctrl.step(0.0) for _ in range(300)]
+    lo, hi = online.shat_range(ctrl.params)
+    np.testing.assert_array_equal(ctrl.state[lo:hi].size, S_TAPS.size)
+    ctrl.state[lo + 3] = math.nan
+    ctrl.step(0.0)
+    assert ctrl.watchdog_events == 1
+    assert np.all(np.isfinite(ctrl.state[lo:hi]))
+    ctrl.reset()
+    again = [ctrl.step(0.0) for _ in range(300)]
+    assert first == again and ctrl.watchdog_events == 0
+    half_width = math.sqrt(3 * ctrl.config["coefficients"]["online"]["aux_noise_variance"])
+    assert max(abs(v) for v in first) <= half_width
+    assert np.var(first) == pytest.approx(half_width**2 / 3, rel=0.25)

@@ -234,3 +234,9 @@ def test_thesis_table_step_sizes_by_name(paths, tmp_path):
     doc = json.loads(out.read_text())
     assert doc["coefficients"]["step_sizes"] == [5e-3, 5e-3, 1e-4, 2e-4]
     assert doc["coefficients"]["step_normalized"] is False
+
+
+def test_the_schema_is_a_valid_draft_2020_12_schema():
+    import jsonschema
+
+    jsonschema.Draft202012Validator.check_schema(export.schema())
