@@ -86,7 +86,13 @@ class FitResult:
 
 
 class FitProblem:
-    """Symbolic residuals and GOFs of one model on one dataset, built once, reused per start."""
+    """Residuals and GOFs of one model on one dataset, built once, reused per start and round.
+
+    The residuals at one frequency (one per curve) and their Jacobian in the log-parameters are
+    small SX functions (straight-line code); ``map`` evaluates them over the frequencies inside
+    a thin MX graph, so building and every evaluation stay cheap. The 360-degree phase
+    references are NLP parameters ``p``, so one solver serves every start and re-solve.
+    """
 
     def __init__(self, spec: ModelSpec, data: ResponseData, bounds: Mapping[str, Bound]):
         self.spec = spec
@@ -98,45 +104,65 @@ class FitProblem:
         n = len(self.names)
         nf = data.frequency_hz.size
         u = ca.SX.sym("u", n)
-        values = {name: ca.exp(u[i]) for i, name in enumerate(self.names)}
-        parts = assemble(spec, values, zero=ca.SX(0))
         w = ca.SX.sym("w")
-        single = ca.Function("response", [u, w], [_response_real(parts, w)])
-        stacked = single.map(nf)(u, ca.DM(2 * np.pi * data.frequency_hz).T)  # 6 x nf
-        ref = ca.SX.sym("ref", len(self.phase_keys), nf)
+        ref = ca.SX.sym("ref", len(self.phase_keys))
+        measured = ca.SX.sym("measured", len(self.keys))
+        values = {name: ca.exp(u[i]) for i, name in enumerate(self.names)}
+        response = _response_real(assemble(spec, values, zero=0.0), w)
         rows = {"stht": 0, "dpmi": 2, "apm": 4}
-        gofs, residuals = [], []
-        for key in self.keys:
+        residuals = []
+        for i, key in enumerate(self.keys):
             function, part = key.split("_")
-            re, im = stacked[rows[function], :], stacked[rows[function] + 1, :]
+            re, im = response[rows[function]], response[rows[function] + 1]
             if part == "mag":
                 computed = ca.sqrt(re**2 + im**2)
             else:
-                r = ref[self.phase_keys.index(key), :]
+                r = ref[self.phase_keys.index(key)]
                 rr = ca.cos(np.pi / 180 * r)
                 ri = ca.sin(np.pi / 180 * r)
                 # H * exp(-j ref): its angle is the model phase relative to ref
                 computed = r + 180 / np.pi * ca.atan2(im * rr - re * ri, re * rr + im * ri)
-            measured = data.curves[key]
-            scale = abs(float(np.mean(measured))) * np.sqrt(nf - 2)
-            residual = (ca.DM(measured).T - computed) / scale
-            residuals.append(residual.T)
-            gofs.append(1 - ca.sqrt(ca.sumsqr(residual)))
-        self.u, self.ref = u, ref
-        self.gof_expr = ca.vertcat(*gofs)
-        self.residual_parts = residuals
-        self.residual_expr = ca.vertcat(*residuals)
+            curve = data.curves[key]
+            scale = abs(float(np.mean(curve))) * np.sqrt(nf - 2)
+            residuals.append((measured[i] - computed) / scale)
+        residual = ca.vertcat(*residuals)
+        inputs = [u, w, ref, measured]
+        point = ca.Function("residual_point", inputs, [residual])
+        point_jac = ca.Function("residual_point_jac", inputs, [ca.jacobian(residual, u)])
+        # symbolic NLP variables: x (MX) and the phase references p = vec(ref) (MX)
+        self.u = ca.MX.sym("u", n)
+        self.ref = ca.MX.sym("ref", len(self.phase_keys), nf)
+        args = [
+            self.u,
+            ca.DM(2 * np.pi * data.frequency_hz).T,
+            self.ref,
+            ca.DM(np.array([data.curves[k] for k in self.keys])),
+        ]
+        #: residual matrix, one row per curve, one column per frequency
+        self.residual_matrix = point.map(nf)(*args)
+        #: its Jacobian, one row per curve, [d r(f_1)/du, ..., d r(f_nf)/du] side by side
+        self.jacobian_blocks = point_jac.map(nf)(*args)
+        self.gof_expr = 1 - ca.sqrt(ca.sum2(self.residual_matrix**2))
         self.lbx = np.log([bounds[nm].lower for nm in self.names])
         self.ubx = np.log([bounds[nm].upper for nm in self.names])
         self._solvers: dict = {}
 
+    def _stacked(self, index: Sequence[int], scale: np.ndarray) -> tuple[ca.MX, ca.MX]:
+        """Residual vector (curve-major) of the curves ``index``, each scaled, and its Jacobian."""
+        weight = ca.diag(ca.DM(scale))
+        residual = ca.mtimes(weight, self.residual_matrix[list(index), :])
+        blocks = ca.mtimes(weight, self.jacobian_blocks[list(index), :])
+        # blocks.T is (n nf) x k; column-major reshape to n x (nf k) gives J^T, curve-major
+        jac_t = ca.reshape(blocks.T, self.u.numel(), -1)
+        return ca.vec(residual.T), jac_t.T
+
     def residual_jacobian(self, x: np.ndarray, ref: np.ndarray) -> tuple[ca.DM, ca.DM]:
         """Normalised residuals and their Jacobian in log-parameters (AD) at ``x``."""
         if "jacobian" not in self._solvers:
+            index = range(len(self.keys))
+            residual, jac = self._stacked(index, np.ones(len(self.keys)))
             self._solvers["jacobian"] = ca.Function(
-                "residual_jacobian",
-                [self.u, self.ref],
-                [self.residual_expr, ca.jacobian(self.residual_expr, self.u)],
+                "residual_jacobian", [self.u, self.ref], [residual, jac]
             )
         return self._solvers["jacobian"](x, ref)
 
@@ -158,16 +184,15 @@ class FitProblem:
             index = [self.keys.index(k) for k in selection]
             wv = np.asarray(weights) / np.sum(weights)
             options = dict(IPOPT_OPTIONS)
+            p = ca.vec(self.ref)
             if least_squares:
-                scaled = ca.vertcat(
-                    *[np.sqrt(weights[j]) * self.residual_parts[i] for j, i in enumerate(index)]
-                )
-                objective = 0.5 * ca.sumsqr(scaled)
+                residual, jac = self._stacked(index, np.sqrt(weights))
+                objective = 0.5 * ca.sumsqr(residual)
                 if not constrained:
-                    options["hess_lag"] = _gauss_newton_hessian(scaled, self.u, ca.vec(self.ref))
+                    options["hess_lag"] = _gauss_newton_hessian(jac, self.u, p)
             else:
                 objective = -ca.dot(ca.DM(wv), self.gof_expr[index])
-            nlp = {"x": self.u, "p": ca.vec(self.ref), "f": objective}
+            nlp = {"x": self.u, "p": p, "f": objective}
             if constrained:
                 nlp["g"] = self.gof_expr
             self._solvers[key] = ca.nlpsol("fit", "ipopt", nlp, options)
@@ -238,11 +263,10 @@ class FitProblem:
         return True
 
 
-def _gauss_newton_hessian(residual: ca.SX, u: ca.SX, p: ca.SX) -> ca.Function:
+def _gauss_newton_hessian(jac: ca.MX, u: ca.MX, p: ca.MX) -> ca.Function:
     """IPOPT's Hessian of the Lagrangian for ``0.5 |r|^2``: ``lam_f J^T J`` (upper triangle)."""
-    jac = ca.jacobian(residual, u)
-    lam_f = ca.SX.sym("lam_f")
-    lam_g = ca.SX.sym("lam_g", 0)
+    lam_f = ca.MX.sym("lam_f")
+    lam_g = ca.MX.sym("lam_g", 0)
     hess = ca.triu(lam_f * ca.mtimes(jac.T, jac))
     return ca.Function(
         "nlp_hess_l", [u, p, lam_f, lam_g], [hess],
