@@ -3,12 +3,15 @@
 Both minimise the same least-squares objective, ``0.5 sum r^2`` over the normalised residuals
 of the six vertical curves of Table 3.1 (``r = (y_m - y_c) / (|mean y_m| sqrt(N - 2))``, so
 ``sum_k (1 - GOF_k)^2``), in the same log-parameters, inside the same Table 3.3 bounds, from the
-same seeded starts. CasADi: IPOPT with the AD gradient and the Gauss-Newton Hessian J^T J of
-the AD residual Jacobian, the symbolic model and solver built once (time counted) and reused
-across starts, phase offsets fixed per solve and re-solved until they settle. scipy: trust-region
-reflective ('trf') with 2-point finite differences on the numpy model of the library (the
-phase unwrapped and aligned on every evaluation). The objective of each best result is
-recomputed with the same numpy residual function.
+same seeded starts. CasADi: IPOPT (tol 1e-9, as the library's fits) with the AD gradient and
+the Gauss-Newton Hessian J^T J of the AD residual Jacobian (per-frequency SX functions mapped
+over the frequencies), the symbolic model and solver built once (time counted) and reused
+across starts, phase offsets as NLP parameters fixed per solve and re-solved until they settle.
+scipy: trust-region reflective ('trf') with 2-point finite differences and its default
+tolerances on the numpy model of the library (the phase unwrapped and aligned on every
+evaluation). The starts are run alternately (CasADi start i, then scipy start i) so that both
+see the same load on a shared machine. The objective of each best result is recomputed with the
+same numpy residual function.
 
 Usage: python benchmarks/fit_speed.py [--starts N] [--seed S]
 """
@@ -45,22 +48,22 @@ def main() -> None:
         r = problem.normalised_residuals(x)
         return 0.5 * float(r @ r)
 
-    casadi_best = np.inf
+    casadi_s, scipy_s = build_s, 0.0
+    casadi_best, scipy_best, evaluations = np.inf, np.inf, 0
     for x0 in starts:
+        t0 = time.perf_counter()
         x, _ = problem.solve(x0, keys, weights, least_squares=True)
+        casadi_s += time.perf_counter() - t0
         casadi_best = min(casadi_best, objective(x))
-    casadi_s = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
-    scipy_best, evaluations = np.inf, 0
-    for x0 in starts:
+        t0 = time.perf_counter()
         result = least_squares(
             problem.normalised_residuals, x0, bounds=(problem.lbx, problem.ubx),
             method="trf", jac="2-point",
         )
+        scipy_s += time.perf_counter() - t0
         evaluations += result.nfev
         scipy_best = min(scipy_best, objective(result.x))
-    scipy_s = time.perf_counter() - t0
 
     print(f"starts: {args.starts} (seed {args.seed}), parameters: {len(problem.names)}")
     print(f"casadi/ipopt: {casadi_s:.3f} s (of which building {build_s:.3f} s), "
