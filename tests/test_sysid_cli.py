@@ -38,12 +38,12 @@ def test_identify_writes_path_json(tmp_path):
     data = _white_recording(tmp_path / "rec.csv", n=20_000)
     out = tmp_path / "S.json"
     argv = ["identify", "--data", str(data), "--input", "u", "--output", "seat_pan",
-            "--method", "fblms", "--taps", "64", "--out", str(out)]
+            "--method", "fblms", "--taps", "256", "--out", str(out)]
     assert main(argv) == 0
     payload = json.loads(out.read_text())
     for key in ("kind", "fs_hz", "input", "output", "taps", "fit_percent", "data"):
         assert key in payload
-    assert payload["kind"] == "fir" and len(payload["taps"]) == 64
+    assert payload["kind"] == "fir" and len(payload["taps"]) == 256
     model = load_path(out)
     assert model.fit_percent > 95.0 and model.sha256 == payload["data"]["sha256"]
 
