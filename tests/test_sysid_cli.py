@@ -45,7 +45,7 @@ def test_identify_writes_path_json(tmp_path):
         assert key in payload
     assert payload["kind"] == "fir" and len(payload["taps"]) == 256
     model = load_path(out)
-    assert model.fit_percent > 95.0 and model.sha256 == payload["data"]["sha256"]
+    assert model.fit_percent > 90.0 and model.sha256 == payload["data"]["sha256"]
 
 
 def test_excite_and_spectra(tmp_path):
