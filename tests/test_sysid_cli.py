@@ -116,3 +116,24 @@ def test_reproduce_json(capsys):
     records = json.loads(capsys.readouterr().out)
     assert {(r["method"], r["mode"]) for r in records} == {
         (m, mode) for m in ("lms", "fblms") for mode in ("offline", "online")}
+
+
+def test_path_json_validation(tmp_path):
+    from fitting.errors import InputError
+    from sysid.paths import PathModel, save_path
+
+    model = PathModel("modal", 1000.0, "u", "seat_pan", np.r_[0.0, 0.1, 0.05],
+                      {"frequency_hz": [25.0], "damping": [0.2], "gain": [1.2]}, 0.001, 97.0)
+    save_path(tmp_path / "S.json", model)
+    loaded = load_path(tmp_path / "S.json")
+    assert loaded.modes["frequency_hz"] == [25.0] and loaded.delay_s == 0.001
+    bad = json.loads((tmp_path / "S.json").read_text())
+    bad["taps"] = [0.1, None]
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    with pytest.raises(InputError, match=r"bad\.json"):
+        load_path(tmp_path / "bad.json")
+    with pytest.raises(InputError, match="damping"):
+        save_path(tmp_path / "x.json", PathModel("modal", 1000.0, "u", "y", np.ones(3),
+                                                 {"frequency_hz": [5.0], "damping": [-0.1],
+                                                  "gain": [1.0]}))
+    assert not (tmp_path / "x.json").exists()
