@@ -21,7 +21,7 @@
 #define NB_FLOOR 12
 #define NB_CH 14
 #define ST_F0 2
-#define ST_POS 3
+#define ST_VERSION 3
 #define ST_PH 4
 /* FBLMS (sysid/adaptive.py) */
 #define FB_HEADER 4
@@ -72,9 +72,10 @@ static double clip(const double *params, double u)
     return u;
 }
 
-/* design/controllers/fxlms.py: narrowband_step; S_hat = taps[t0 .. t0+L-1]. */
+/* design/controllers/fxlms.py: narrowband_step; current S_hat = taps[t0 .. t0+L-1]. */
 static double narrowband_step(double *state, const double *params, const double *taps,
-                              long t0, double error, double frequency_hz, int update)
+                              long t0, double version, double error, double frequency_hz,
+                              int update)
 {
     double fs = params[P_FS];
     long m_count = (long)params[NB_M];
@@ -82,47 +83,57 @@ static double narrowband_step(double *state, const double *params, const double 
     int harmonics = params[NB_MODE] != 0.0;
     int normalised = params[NB_NORM] != 0.0;
     double floor_ = params[NB_FLOOR];
+    long s0 = NB_CH + 3 * m_count;
     double f0, nyquist = 0.5 * fs, y = 0.0;
-    long pos, w_base, h_base, m;
+    long w_base, r_base, m;
+    int stale;
     if (harmonics && frequency_hz > 0.0 && frequency_hz < INFINITY) {
         state[ST_F0] = frequency_hz;
     }
     f0 = state[ST_F0];
-    pos = (long)state[ST_POS] + 1;
-    if (pos >= n_taps) {
-        pos = 0;
-    }
-    state[ST_POS] = (double)pos;
     w_base = ST_PH + m_count;
-    h_base = ST_PH + 3 * m_count;
+    r_base = ST_PH + 3 * m_count;
+    stale = version != state[ST_VERSION];
     for (m = 0; m < m_count; m++) {
         long pb = NB_CH + 3 * m;
         double f = harmonics ? params[pb] * f0 : params[pb];
         int active = f > 0.0 && f < nyquist;
-        double phase = state[ST_PH + m];
-        double s = 0.0, c = 0.0, xs = 0.0, xc = 0.0;
-        long hs = h_base + 2 * m * n_taps;
-        long hc = hs + n_taps;
-        long j = pos, k, wi;
-        if (active) {
-            s = sin(TWO_PI * phase);
-            c = cos(TWO_PI * phase);
+        long rb = r_base + 4 * m, wi = w_base + 2 * m, k;
+        double phase, s, c, a, b, xs, xc;
+        if (!active) {
+            continue;
         }
-        state[hs + pos] = s;
-        state[hc + pos] = c;
-        for (k = 0; k < n_taps; k++) {
-            xs += taps[t0 + k] * state[hs + j];
-            xc += taps[t0 + k] * state[hc + j];
-            j -= 1;
-            if (j < 0) {
-                j = n_taps - 1;
+        if (stale || f != state[rb + 3]) {
+            double w = TWO_PI * f / fs, a0 = 0.0, b0 = 0.0;
+            a = 0.0;
+            b = 0.0;
+            for (k = 0; k < n_taps; k++) {
+                double ck = cos(w * (double)k);
+                double sk = sin(w * (double)k);
+                a += taps[t0 + k] * ck;
+                b -= taps[t0 + k] * sk;
+                a0 += params[s0 + k] * ck;
+                b0 -= params[s0 + k] * sk;
             }
+            state[rb] = a;
+            state[rb + 1] = b;
+            {
+                double p_now = a * a + b * b, p_init = a0 * a0 + b0 * b0;
+                state[rb + 2] = p_now > p_init ? p_now : p_init;
+            }
+            state[rb + 3] = f;
         }
-        wi = w_base + 2 * m;
-        if (update && active) {
+        phase = state[ST_PH + m];
+        s = sin(TWO_PI * phase);
+        c = cos(TWO_PI * phase);
+        a = state[rb];
+        b = state[rb + 1];
+        xs = a * s + b * c;
+        xc = a * c - b * s;
+        if (update) {
             double mu = params[pb + 1], g, keep;
             if (normalised) {
-                mu = mu / (xs * xs + xc * xc + floor_);
+                mu = mu / (state[rb + 2] + floor_);
             }
             g = mu * error;
             keep = params[pb + 2];
@@ -130,14 +141,13 @@ static double narrowband_step(double *state, const double *params, const double 
             state[wi + 1] = keep * state[wi + 1] - g * xc;
         }
         y += state[wi] * s + state[wi + 1] * c;
-        if (active) {
-            phase += f / fs;
-            if (phase >= 1.0) {
-                phase -= 1.0;
-            }
-            state[ST_PH + m] = phase;
+        phase += f / fs;
+        if (phase >= 1.0) {
+            phase -= 1.0;
         }
+        state[ST_PH + m] = phase;
     }
+    state[ST_VERSION] = version;
     return y;
 }
 
@@ -153,7 +163,8 @@ static double fxlms_step(double *state, const double *params, double error,
     if (!ok) {
         trip(state, params, lo, hi);
     }
-    y = narrowband_step(state, params, params, NB_CH + 3 * m_count, error, frequency_hz, ok);
+    y = narrowband_step(state, params, params, NB_CH + 3 * m_count, 0.0, error, frequency_hz,
+                        ok);
     if (weights_bad(state, params, lo, hi)) {
         trip(state, params, lo, hi);
         return 0.0;
@@ -302,11 +313,11 @@ static double online_step(double *state, const double *params, double error,
     long m_count = (long)params[NB_M], n_taps = (long)params[NB_L];
     long t_init = NB_CH + 3 * m_count;
     long x_off = t_init + n_taps;
-    long y_off = ST_PH + 3 * m_count + 2 * m_count * n_taps;
+    long y_off = ST_PH + 7 * m_count;
     long lo = ST_PH + m_count, hi = ST_PH + 3 * m_count;
     long f_state = y_off + 4, taps0, k;
     int ok, bad;
-    double v, d, y;
+    double v, d, y, version;
     state[S_COUNT] += 1.0;
     ok = error_ok(params, error);
     if (!ok) {
@@ -330,7 +341,11 @@ static double online_step(double *state, const double *params, double error,
         }
         state[f_state + 2] = 0.0;
     }
-    y = narrowband_step(state, params, state, taps0, error, frequency_hz, ok);
+    version = state[f_state + 1];
+    if (bad) {
+        version = -1.0 - state[S_EVENTS];
+    }
+    y = narrowband_step(state, params, state, taps0, version, error, frequency_hz, ok);
     if (weights_bad(state, params, lo, hi)) {
         trip(state, params, lo, hi);
         return clip(params, v);

@@ -2,32 +2,41 @@
 
 Each sub-controller m synthesises x_m0 = sin(2 pi phi_m), x_m1 = cos(2 pi phi_m) from its own
 phase accumulator phi_m (cycles, advanced by f_m / fs after each sample, so a change of the
-tracked frequency is phase-continuous). The filtered references x'_m0, x'_m1 are the synthesised
-references passed through the S_hat FIR (the thesis's filtered-x, eq. 7.26): this follows any
-change of frequency or of S_hat (on-line modelling) without recomputing a response. With the
-error convention e = d + S u the update is (eq. 7.39/7.40 and 7.48/7.49, erratum applied)
+tracked frequency is phase-continuous). The filtered references (eq. 7.26) come from S_hat's
+response at f_m, S_hat(f_m) = a_m + j b_m = sum_k s_k exp(-j w_m k), w_m = 2 pi f_m / fs:
+
+    x'_m0 = a_m x_m0 + b_m x_m1,   x'_m1 = a_m x_m1 - b_m x_m0,
+
+which is S_hat applied to the synthesised sinusoids in steady state. The response is recomputed
+only when f_m changes or S_hat changes (the on-line FBLMS completes a block), so the per-sample
+cost does not grow with the S_hat length. With the error convention e = d + S u the update is
+(eq. 7.39/7.40 and 7.48/7.49, erratum applied)
 
     w_m0 <- (1 - gamma_m) w_m0 - mu_m(n) x'_m0(n) e(n),  w_m1 likewise with x'_m1,
     u(n) = sum_m w_m0 x_m0(n) + w_m1 x_m1(n),
 
-with mu_m(n) = mu_m (absolute, thesis tables) or mu_m(n) = alpha_m / (x'_m0^2 + x'_m1^2 + floor)
-(normalised, the default rule of ``rules``). Frequencies are fixed (``mode`` "fixed") or
-harmonics h_m of the measured fundamental passed as ``frequency_hz`` (``mode`` "harmonics"; the
-last valid fundamental is held while NaN is passed). A sub-controller whose frequency is not in
-(0, fs/2) outputs nothing and does not adapt.
+with mu_m(n) = mu_m (absolute, thesis tables) or, normalised (the default rule of ``rules``),
+mu_m(n) = alpha_m / (max(|S_hat(f_m)|^2, |S0(f_m)|^2) + floor) with S0 the off-line S_hat of
+``params``. Off-line both are the same; on line the step never exceeds the off-line rule when
+the noisy estimate dips, and shrinks when closed-loop bias inflates |S_hat| near a tone (which
+would otherwise raise the loop gain until the notch loop goes unstable). Frequencies are fixed
+(``mode`` "fixed") or harmonics h_m of the measured fundamental passed as ``frequency_hz``
+(``mode`` "harmonics"; the last valid fundamental is held while NaN is passed). A
+sub-controller whose frequency is not in (0, fs/2) outputs nothing and does not adapt.
 
 Kind-specific ``params`` (after the 8-slot header, M sub-controllers, L S_hat taps)
     [8] M, [9] L, [10] mode (0 fixed, 1 harmonics), [11] normalised (0/1), [12] floor,
     [13] initial fundamental (NaN if none), [14 + 3m] f_m (Hz) or h_m, [15 + 3m] mu_m or alpha_m,
-    [16 + 3m] 1 - gamma_m, [14 + 3M : 14 + 3M + L] S_hat taps (taps[0] multiplies x(n)).
+    [16 + 3m] 1 - gamma_m, [14 + 3M : 14 + 3M + L] S_hat taps S0 (taps[0] multiplies x(n)).
 Kind-specific ``state`` (after the 2-slot header)
-    [2] fundamental in use (Hz, NaN if none), [3] ring write index p (0..L-1),
-    [4 : 4+M] phases phi_m (cycles, [0, 1)), [4+M : 4+3M] weights w_m0, w_m1 interleaved,
-    [4+3M + 2mL : 4+3M + (2m+1)L] sin history of m, then its cos history (rings of length L,
-    newest sample at p, x(n-k) at (p - k) mod L).
-Per sample: ring index advanced, references synthesised and written, filtered references summed
-over k = 0..L-1 in that order, weights updated (unless the watchdog tripped), output summed over
-m in order, phases advanced. The C runtime follows the same order.
+    [2] fundamental in use (Hz, NaN if none), [3] S_hat version the responses belong to (the
+    FBLMS block count; 0 off-line), [4 : 4+M] phases phi_m (cycles, [0, 1)),
+    [4+M : 4+3M] weights w_m0, w_m1 interleaved, [4+3M + 4m : 4+3M + 4m + 4] a_m, b_m,
+    max(|S_hat(f_m)|^2, |S0(f_m)|^2) and the frequency they were computed for (NaN: not yet).
+Per sample and sub-controller, in order: frequency, response refreshed if needed (sums over
+k = 0..L-1 of s_k cos(w k) and -s_k sin(w k), w k evaluated as w * k), references, filtered
+references, weight update (unless the watchdog tripped), output accumulated over m in order,
+phase advanced. The C runtime follows the same order.
 """
 
 from __future__ import annotations
@@ -56,7 +65,7 @@ from fitting.errors import InputError
 
 NB_M, NB_L, NB_MODE, NB_NORM, NB_FLOOR, NB_F0 = 8, 9, 10, 11, 12, 13
 NB_CH = 14
-ST_F0, ST_POS, ST_PH = 2, 3, 4
+ST_F0, ST_VERSION, ST_PH = 2, 3, 4
 
 
 def taps_offset(m_count: int) -> int:
@@ -69,69 +78,76 @@ def weights_range(m_count: int) -> tuple[int, int]:
     return ST_PH + m_count, ST_PH + 3 * m_count
 
 
-def state_length(m_count: int, n_taps: int) -> int:
+def state_length(m_count: int) -> int:
     """Length of the narrow-band part of the state."""
-    return ST_PH + 3 * m_count + 2 * m_count * n_taps
+    return ST_PH + 7 * m_count
 
 
 @numba.njit(cache=True)
-def narrowband_step(state, params, taps, t0, error, frequency_hz, update):
-    """One narrow-band FXLMS sample; S_hat is taps[t0 : t0 + L]; returns the unclipped output."""
+def narrowband_step(state, params, taps, t0, version, error, frequency_hz, update):
+    """One narrow-band FXLMS sample; current S_hat = taps[t0 : t0 + L] with ``version``."""
     fs = params[P_FS]
     m_count = int(params[NB_M])
     n_taps = int(params[NB_L])
     harmonics = params[NB_MODE] != 0.0
     normalised = params[NB_NORM] != 0.0
     floor = params[NB_FLOOR]
+    s0 = NB_CH + 3 * m_count
     if harmonics and frequency_hz > 0.0 and frequency_hz < math.inf:
         state[ST_F0] = frequency_hz
     f0 = state[ST_F0]
     nyquist = 0.5 * fs
-    pos = int(state[ST_POS]) + 1
-    if pos >= n_taps:
-        pos = 0
-    state[ST_POS] = pos
     w_base = ST_PH + m_count
-    h_base = ST_PH + 3 * m_count
+    r_base = ST_PH + 3 * m_count
+    stale = version != state[ST_VERSION]
     y = 0.0
     for m in range(m_count):
         pb = NB_CH + 3 * m
         f = params[pb] * f0 if harmonics else params[pb]
         active = f > 0.0 and f < nyquist
-        phase = state[ST_PH + m]
-        s = 0.0
-        c = 0.0
+        rb = r_base + 4 * m
+        wi = w_base + 2 * m
         if active:
+            if stale or f != state[rb + 3]:
+                w = TWO_PI * f / fs
+                a = 0.0
+                b = 0.0
+                a0 = 0.0
+                b0 = 0.0
+                for k in range(n_taps):
+                    ck = math.cos(w * k)
+                    sk = math.sin(w * k)
+                    a += taps[t0 + k] * ck
+                    b -= taps[t0 + k] * sk
+                    a0 += params[s0 + k] * ck
+                    b0 -= params[s0 + k] * sk
+                state[rb] = a
+                state[rb + 1] = b
+                p_now = a * a + b * b
+                p_init = a0 * a0 + b0 * b0
+                state[rb + 2] = p_now if p_now > p_init else p_init
+                state[rb + 3] = f
+            phase = state[ST_PH + m]
             s = math.sin(TWO_PI * phase)
             c = math.cos(TWO_PI * phase)
-        hs = h_base + 2 * m * n_taps
-        hc = hs + n_taps
-        state[hs + pos] = s
-        state[hc + pos] = c
-        xs = 0.0
-        xc = 0.0
-        j = pos
-        for k in range(n_taps):
-            xs += taps[t0 + k] * state[hs + j]
-            xc += taps[t0 + k] * state[hc + j]
-            j -= 1
-            if j < 0:
-                j = n_taps - 1
-        wi = w_base + 2 * m
-        if update and active:
-            mu = params[pb + 1]
-            if normalised:
-                mu = mu / (xs * xs + xc * xc + floor)
-            g = mu * error
-            keep = params[pb + 2]
-            state[wi] = keep * state[wi] - g * xs
-            state[wi + 1] = keep * state[wi + 1] - g * xc
-        y += state[wi] * s + state[wi + 1] * c
-        if active:
+            a = state[rb]
+            b = state[rb + 1]
+            xs = a * s + b * c
+            xc = a * c - b * s
+            if update:
+                mu = params[pb + 1]
+                if normalised:
+                    mu = mu / (state[rb + 2] + floor)
+                g = mu * error
+                keep = params[pb + 2]
+                state[wi] = keep * state[wi] - g * xs
+                state[wi + 1] = keep * state[wi + 1] - g * xc
+            y += state[wi] * s + state[wi + 1] * c
             phase += f / fs
             if phase >= 1.0:
                 phase -= 1.0
             state[ST_PH + m] = phase
+    state[ST_VERSION] = version
     return y
 
 
@@ -145,7 +161,7 @@ def fxlms_kernel(state, params, error, reference, frequency_hz):
     ok = error_ok(params, error)
     if not ok:
         trip(state, params, lo, hi)
-    y = narrowband_step(state, params, params, NB_CH + 3 * m_count, error, frequency_hz, ok)
+    y = narrowband_step(state, params, params, NB_CH + 3 * m_count, 0.0, error, frequency_hz, ok)
     if weights_bad(state, params, lo, hi):
         trip(state, params, lo, hi)
         return 0.0
@@ -235,9 +251,9 @@ def narrowband_params(checked: dict) -> list[float]:
 def narrowband_state(checked: dict) -> np.ndarray:
     """A fresh narrow-band state (zero weights and histories, phases at 0)."""
     m_count = checked["values"].size
-    state = np.zeros(state_length(m_count, checked["taps"].size))
+    state = np.zeros(state_length(m_count))
     state[ST_F0] = checked["f0"]
-    state[ST_POS] = -1.0  # first sample writes ring index 0
+    state[ST_PH + 3 * m_count + 3 :: 4] = np.nan  # responses not computed yet
     return state
 
 

@@ -11,12 +11,13 @@ u = (r >> 11) 2^-53; v = a (2u - 1).
 ``params`` = the ``fxlms`` params (kind code 2; S_hat taps = the initial, off-line S_hat), then
 at X = 14 + 3M + L: [X] a (noise half-width), [X+1] seed high 32 bits, [X+2] seed low 32 bits,
 [X+3] reserved, [X+4 : X+9] the FBLMS params of ``sysid.adaptive`` (L, mu0, beta, c, eps).
-``state`` = the ``fxlms`` state, then at Y = 4 + 3M + 2ML: [Y] generator high 32 bits,
+``state`` = the ``fxlms`` state, then at Y = 4 + 7M: [Y] generator high 32 bits,
 [Y+1] low 32 bits, [Y+2] last noise sample, [Y+3] reserved, [Y+4 : ...] the FBLMS state of
 ``sysid.adaptive`` (its weights, i.e. the current S_hat, at Y+8 : Y+8+L).
 Per sample: watchdog check of e, noise drawn, fblms_push(v, e) (e replaced by 0 if the watchdog
 tripped), S_hat checked (non-finite taps or a diverged FBLMS restore the off-line S_hat: one
-event), the narrow-band step through the current S_hat, command = clip(y + v).
+event), the narrow-band step through the current S_hat (its version: the FBLMS block count, so the
+responses at the target frequencies are refreshed after each block), command = clip(y + v).
 """
 
 from __future__ import annotations
@@ -69,7 +70,7 @@ def online_kernel(state, params, error, reference, frequency_hz):
     n_taps = int(params[fxlms.NB_L])
     t_init = fxlms.NB_CH + 3 * m_count
     x_off = t_init + n_taps
-    y_off = fxlms.ST_PH + 3 * m_count + 2 * m_count * n_taps
+    y_off = fxlms.ST_PH + 7 * m_count
     lo = fxlms.ST_PH + m_count
     hi = fxlms.ST_PH + 3 * m_count
     state[S_COUNT] += 1.0
@@ -91,7 +92,10 @@ def online_kernel(state, params, error, reference, frequency_hz):
         for k in range(n_taps):
             state[taps0 + k] = params[t_init + k]
         state[f_state + 2] = 0.0
-    y = fxlms.narrowband_step(state, params, state, taps0, error, frequency_hz, ok)
+    version = state[f_state + 1]
+    if bad:
+        version = -1.0 - state[S_EVENTS]  # restored taps: force a refresh of the responses
+    y = fxlms.narrowband_step(state, params, state, taps0, version, error, frequency_hz, ok)
     if weights_bad(state, params, lo, hi):
         trip(state, params, lo, hi)
         return clip(params, v)
@@ -168,7 +172,7 @@ def shat_range(controller_params: np.ndarray) -> tuple[int, int]:
     """(lo, hi) of the current S_hat taps inside a ``fxlms-online`` state."""
     m_count = int(controller_params[fxlms.NB_M])
     n_taps = int(controller_params[fxlms.NB_L])
-    lo = fxlms.state_length(m_count, n_taps) + 4 + FBLMS_HEADER
+    lo = fxlms.state_length(m_count) + 4 + FBLMS_HEADER
     return lo, lo + n_taps
 
 
@@ -177,7 +181,9 @@ def default_online_block(taps: np.ndarray, aux_noise_error_rms: float, noise_see
 
     Noise level: the auxiliary noise is set so that its part of the error has r.m.s.
     ``aux_noise_error_rms`` (error unit) through S_hat: variance = rms^2 / sum(S_hat^2).
-    FBLMS: mu0 = 0.05 (normalised LMS step 0.025), power smoothing 0.9, error-power weight c = 10
+    FBLMS: mu0 = 0.003 (per block, the weight error of a bin decays by about 1 - mu0: a time
+    constant of about 330 blocks, 43 s with 128 taps at 1 kHz; faster steps let the uncancelled
+    vibration corrupt the estimate on the rig twin), power smoothing 0.9, error-power weight c = 10
     (engineering notes: the bins that carry the uncancelled tones get a smaller step).
     """
     energy = float(np.sum(np.asarray(taps) ** 2))
@@ -185,7 +191,7 @@ def default_online_block(taps: np.ndarray, aux_noise_error_rms: float, noise_see
         "aux_noise_variance": aux_noise_error_rms**2 / energy,
         "noise_seed": int(noise_seed),
         "fblms_block_length": int(np.asarray(taps).size),
-        "fblms_step": 0.05,
+        "fblms_step": 0.003,
         "fblms_power_forgetting": 0.9,
         "fblms_error_weight": 10.0,
         "fblms_power_floor": 1e-12,
