@@ -189,42 +189,17 @@ def _spectra_plot(est, args) -> bytes:
 
 
 def _identify(args: argparse.Namespace) -> int:
-    from scipy import signal
-
-    from sysid import adaptive, fir, modal
-    from sysid.paths import PathModel, save_path
+    from sysid.identify import identify_path
+    from sysid.paths import save_path
     from sysid.timeseries import read_recording
 
     _check_out(args.out, ".json")
     if args.plot:
         _check_out(args.plot, ".png", "--plot")
     rec = read_recording(args.data)
-    u, y = rec.channel(args.input), rec.channel(args.output)
-    taps = args.taps
-    if taps is not None and taps < 1:
-        raise InputError(f"--taps must be at least 1, got {taps}")
-    if args.method != "modal":
-        taps = taps or 256
-        if u.size < 2 * taps:
-            raise InputError(f"{args.data}: {u.size} samples, fewer than 2 x --taps ({2 * taps})")
-    modes = None
-    delay_s = 0.0
-    kind = "fir"
-    split = round(0.7 * u.size)
-    if args.method in ("fir", "fir-regularized"):
-        w = fir.identify_fir(u[:split], y[:split], taps, args.method == "fir-regularized")
-    elif args.method == "lms":
-        w = adaptive.lms_identify(u[:split], y[:split], taps, args.step or 0.05).taps
-    elif args.method == "fblms":
-        w = adaptive.fblms_identify(u[:split], y[:split], taps, args.step or 0.1).taps
-    else:
-        res = modal.identify_modal(u, y, rec.fs_hz, args.modes, n_taps=args.taps)
-        w, kind, delay_s = res.taps, "modal", res.delay_s
-        modes = {"frequency_hz": res.frequency_hz.tolist(), "damping": res.damping.tolist(),
-                 "gain": res.gain.tolist()}
-    fit = fir.fit_percent(y[split:], signal.lfilter(w, 1.0, u)[split:])
-    model = PathModel(kind, rec.fs_hz, args.input, args.output, np.asarray(w), modes, delay_s,
-                      fit, method=args.method)
+    model = identify_path(rec, args.input, args.output, args.method, args.taps, args.modes,
+                          args.step)
+    w, fit, modes = model.taps, model.fit_percent, model.modes
     png = _path_plot(model) if args.plot else None
     save_path(args.out, model, data_path=args.data)
     if png is not None:
