@@ -105,15 +105,18 @@ static double narrowband_step(double *state, const double *params, const double 
         }
         if (stale || f != state[rb + 3]) {
             double w = TWO_PI * f / fs, a0 = 0.0, b0 = 0.0;
+            double cw = cos(w), sw = sin(w), ck = 1.0, sk = 0.0;
             a = 0.0;
             b = 0.0;
             for (k = 0; k < n_taps; k++) {
-                double ck = cos(w * (double)k);
-                double sk = sin(w * (double)k);
+                double nc;
                 a += taps[t0 + k] * ck;
                 b -= taps[t0 + k] * sk;
                 a0 += params[s0 + k] * ck;
                 b0 -= params[s0 + k] * sk;
+                nc = ck * cw - sk * sw;
+                sk = sk * cw + ck * sw;
+                ck = nc;
             }
             state[rb] = a;
             state[rb + 1] = b;
@@ -329,9 +332,11 @@ static double online_step(double *state, const double *params, double error,
     fblms_push(state + f_state, params + x_off + 4, v, d, work);
     taps0 = f_state + FB_HEADER;
     bad = state[f_state + 2] != 0.0;
-    for (k = 0; k < n_taps; k++) {
-        if (!(fabs(state[taps0 + k]) < INFINITY)) {
-            bad = 1;
+    if (state[f_state + 1] != state[ST_VERSION]) {
+        for (k = 0; k < n_taps; k++) {
+            if (!(fabs(state[taps0 + k]) < INFINITY)) {
+                bad = 1;
+            }
         }
     }
     if (bad) {

@@ -34,7 +34,8 @@ Kind-specific ``state`` (after the 2-slot header)
     [4+M : 4+3M] weights w_m0, w_m1 interleaved, [4+3M + 4m : 4+3M + 4m + 4] a_m, b_m,
     max(|S_hat(f_m)|^2, |S0(f_m)|^2) and the frequency they were computed for (NaN: not yet).
 Per sample and sub-controller, in order: frequency, response refreshed if needed (sums over
-k = 0..L-1 of s_k cos(w k) and -s_k sin(w k), w k evaluated as w * k), references, filtered
+k = 0..L-1 of s_k cos(w k) and -s_k sin(w k), the unit phasor rotated by (cos w, sin w) from
+k to k + 1, so a refresh costs two trigonometric calls), references, filtered
 references, weight update (unless the watchdog tripped), output accumulated over m in order,
 phase advanced. The C runtime follows the same order.
 """
@@ -110,17 +111,22 @@ def narrowband_step(state, params, taps, t0, version, error, frequency_hz, updat
         if active:
             if stale or f != state[rb + 3]:
                 w = TWO_PI * f / fs
+                cw = math.cos(w)
+                sw = math.sin(w)
+                ck = 1.0
+                sk = 0.0
                 a = 0.0
                 b = 0.0
                 a0 = 0.0
                 b0 = 0.0
                 for k in range(n_taps):
-                    ck = math.cos(w * k)
-                    sk = math.sin(w * k)
                     a += taps[t0 + k] * ck
                     b -= taps[t0 + k] * sk
                     a0 += params[s0 + k] * ck
                     b0 -= params[s0 + k] * sk
+                    nc = ck * cw - sk * sw
+                    sk = sk * cw + ck * sw
+                    ck = nc
                 state[rb] = a
                 state[rb + 1] = b
                 p_now = a * a + b * b

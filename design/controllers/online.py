@@ -15,9 +15,10 @@ at X = 14 + 3M + L: [X] a (noise half-width), [X+1] seed high 32 bits, [X+2] see
 [Y+1] low 32 bits, [Y+2] last noise sample, [Y+3] reserved, [Y+4 : ...] the FBLMS state of
 ``sysid.adaptive`` (its weights, i.e. the current S_hat, at Y+8 : Y+8+L).
 Per sample: watchdog check of e, noise drawn, fblms_push(v, e) (e replaced by 0 if the watchdog
-tripped), S_hat checked (non-finite taps or a diverged FBLMS restore the off-line S_hat: one
-event), the narrow-band step through the current S_hat (its version: the FBLMS block count, so the
-responses at the target frequencies are refreshed after each block), command = clip(y + v).
+tripped), S_hat checked after each completed block (non-finite taps or a diverged FBLMS
+restore the off-line S_hat: one event), the narrow-band step through the current S_hat (its
+version is the FBLMS block count, so the responses at the target frequencies are refreshed
+after each block), command = clip(y + v).
 """
 
 from __future__ import annotations
@@ -84,9 +85,10 @@ def online_kernel(state, params, error, reference, frequency_hz):
     adaptive.fblms_push(state[f_state:], params[x_off + 4 : x_off + 9], v, d)
     taps0 = f_state + FBLMS_HEADER
     bad = state[f_state + 2] != 0.0
-    for k in range(n_taps):
-        if not abs(state[taps0 + k]) < math.inf:
-            bad = True
+    if state[f_state + 1] != state[fxlms.ST_VERSION]:  # a block completed: taps changed
+        for k in range(n_taps):
+            if not abs(state[taps0 + k]) < math.inf:
+                bad = True
     if bad:
         state[S_EVENTS] += 1.0
         for k in range(n_taps):
