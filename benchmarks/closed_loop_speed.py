@@ -2,8 +2,9 @@
 
 The compiled loop (design.closed_loop, numba) is timed after a warm-up; the baseline is the
 same loop in plain Python calling the kernels' pure-Python versions (``py_func``) on a 5 s
-slice, scaled to 120 s. Kernels that the controller kernel calls internally stay compiled in
-the baseline, so the ratio is a lower bound.
+slice, scaled to 120 s. Both take the minimum over repeats (10 compiled, 2 plain). Kernels
+that the controller kernel calls internally stay compiled in the baseline, so the ratio is a
+lower bound.
 Last line: ``real_time_factor=... speedup_vs_numpy=...``.
 """
 
@@ -15,8 +16,10 @@ import numpy as np
 
 from design import benchmark
 from design.closed_loop import run_closed_loop, run_closed_loop_python
-from design.plants import seed_random
 from design.scenarios import base_signal, get_scenario
+
+# The machine is shared: the minimum over repeats is the estimate of the loop's own cost.
+REPEATS = 10
 
 
 def main() -> None:
@@ -31,21 +34,24 @@ def main() -> None:
     run_closed_loop(ctrl.kernel, ctrl.state, ctrl.params, plant.kernel, plant.new_state(),
                     plant.params, *(a[:1000] if isinstance(a, np.ndarray) else a for a in args))
     best = np.inf
-    for _ in range(3):
+    for _ in range(REPEATS):
         ctrl.reset()
-        seed_random(0)
         t0 = time.perf_counter()
         run_closed_loop(ctrl.kernel, ctrl.state, ctrl.params, plant.kernel, plant.new_state(),
                         plant.params, *args)
         best = min(best, time.perf_counter() - t0)
     duration = exc.base_m_s2.size / plant.fs_hz
     n_py = 5000
-    ctrl.reset()
-    t0 = time.perf_counter()
-    run_closed_loop_python(ctrl.kernel, ctrl.state, ctrl.params, plant.kernel, plant.new_state(),
-                           plant.params, *(a[:n_py] if isinstance(a, np.ndarray) else a
-                                           for a in args), n_sensors=len(plant.sensor_names))
-    py_s = (time.perf_counter() - t0) * exc.base_m_s2.size / n_py
+    py_best = np.inf
+    for _ in range(2):
+        ctrl.reset()
+        t0 = time.perf_counter()
+        run_closed_loop_python(ctrl.kernel, ctrl.state, ctrl.params, plant.kernel,
+                               plant.new_state(), plant.params,
+                               *(a[:n_py] if isinstance(a, np.ndarray) else a for a in args),
+                               n_sensors=len(plant.sensor_names))
+        py_best = min(py_best, time.perf_counter() - t0)
+    py_s = py_best * exc.base_m_s2.size / n_py
     print(f"compiled: {duration:.0f} s simulated in {best:.3f} s")
     print(f"plain python/numpy: {py_s:.1f} s (extrapolated from {n_py} samples)")
     print(f"real_time_factor={duration / best:.0f} speedup_vs_numpy={py_s / best:.0f}")

@@ -21,7 +21,7 @@ import numpy as np
 
 from design import metrics
 from design.closed_loop import run_closed_loop
-from design.plants import Plant, build_plant, plant_counters, seed_random
+from design.plants import Plant, build_plant, plant_counters
 from design.scenarios import SCENARIOS, Scenario, base_signal, get_scenario
 from fitting.errors import InputError
 
@@ -147,14 +147,12 @@ def simulate_run(scenario_name: str, controller_name: str, seed: int = 0) -> Run
     lo, hi = ctrl.weights_range
     hi = min(hi, lo + MAX_TRACE)
     every = 10
-    seed_random(seed)
-    pstate = plant.new_state()
+    pstate = plant.new_state(seed)
     on, commands, trace = run_closed_loop(
         ctrl.kernel, ctrl.state, ctrl.params, plant.kernel, pstate, plant.params,
         exc.base_m_s2, exc.fundamental_hz, reference, err_idx, switch_on,
         n_sensors=len(plant.sensor_names), record=(lo, hi), record_every=every)
     counters = plant_counters(plant, pstate)
-    seed_random(seed)
     off = plant.simulate(exc.base_m_s2, np.zeros(n), seed=seed)
     record = _record(scenario, controller_name, seed, plant, exc, off, on, commands, counters,
                      ctrl, switch_on)

@@ -7,6 +7,9 @@ and returns y(n+1). The loop is numba-compiled; for the project's own kernels
 (``design.controllers.controller_kernel`` with ``thesis-sim`` or ``rig-twin``) a specialised
 loop with the kernels bound at compile time is used, so that its machine code is cached on
 disk (numba does not cache functions that take other compiled functions as arguments).
+Numba invalidates a cached function only when its own source file changes, not when a kernel it
+inlines does: after editing a plant or controller kernel, touch this file (or delete its
+``__pycache__/closed_loop.*.nbi``/``.nbc``) so the loops are recompiled.
 """
 
 from __future__ import annotations

@@ -19,12 +19,16 @@ rig-twin (thesis chapter 5, parameters and sources in ``design/rig_twin.toml``)
     thermal fold-back to the continuous force -> first-order current-loop lag); the occupant
     (an ``fitting.models.MechanicalSystem``, relative coordinates r = z - z_base) sits on the
     pan: M r'' + C r' + K r = c_seat r_s' + k_seat r_s - M 1 a_base, and pushes on it with
-    sum(c_seat (r' - r_s') + k_seat (r - r_s)). Integrated by classical RK4 with
-    ``integration_substeps`` steps per sample. The occupant masses are multiplied by a factor
-    that can ramp from one value to another during a run (mass change); the damper forces can
-    drift linearly in time. Sensors (absolute accelerations, m/s^2): [seat_pan, pelvis (lower
-    torso), shoulder (upper torso), head], each through a 2nd-order Butterworth anti-aliasing
-    filter (its 1 kHz bilinear equivalent), white noise and quantisation.
+    sum(c_seat (r' - r_s') + k_seat (r - r_s)). The linear part is sampled exactly (zero-order
+    hold, ``integration_substeps`` steps per sample, 1 by default) with the non-linear force on
+    the pan (friction, end stops) evaluated from the state at the start of a step and held.
+    The occupant masses are multiplied by a factor that can ramp from one value to another
+    during a run (mass change); the damper forces can drift linearly in time. Sensors
+    (absolute accelerations, m/s^2): [seat_pan, pelvis (lower torso), shoulder (upper torso),
+    head], each through a 2nd-order Butterworth anti-aliasing filter (its 1 kHz bilinear
+    equivalent), white noise and quantisation. The noise is Gaussian (polar method on an
+    xorshift64* generator kept in ``pstate``, seeded by ``Plant.new_state(seed)``), so a run
+    depends on its seed only, not on a global generator.
 
 State and parameter layouts are given by the ``RS_*`` / ``RP_*`` indices below.
 """
@@ -95,14 +99,17 @@ def _zoh_2x2(num: np.ndarray, den: np.ndarray, fs_hz: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- rig-twin layout
-# pstate: the linear states x (length m = 3 + 2n), then w (Dahl friction state, -1..1), theta
-# (thermal mean-square force, N^2), then RX_NMISC bookkeeping values, then m scratch values.
+# pstate: z = [x (m), a_base, demand, f_nl] (the linear states x, length m = 3 + 2n, followed by
+# the inputs u held over the step, so that one sub-step is the dot product of each row of
+# [Ad | Bd] with the contiguous z), then w (Dahl friction state, -1..1), theta (thermal
+# mean-square force, N^2), then RX_NMISC bookkeeping values, then m scratch values (the new x).
 # x = [r_s, v_s, r_1..r_n, v_1..v_n, F]: seat pan displacement relative to the base (m) and
 # velocity, the occupant's relative coordinates and velocities, the actuator force (N).
 # The linear part (suspension spring and viscous damper, occupant, actuator lag) is sampled
 # exactly (zero-order hold, ``substeps`` steps per sample) with the inputs
 # u = [base acceleration, force demand, non-linear force on the pan] held over a step; the
-# non-linear force (Dahl friction, damper drift, end stops) is re-evaluated every step.
+# non-linear force (Dahl friction, damper drift, end stops) is evaluated from the state at the
+# start of each step.
 RS_R = 0
 RS_V = 1
 RS_BODY = 2
@@ -111,7 +118,8 @@ RX_COUNT = 1      # samples done
 RX_SAT = 2        # samples with the force demand above the available force
 RX_STOP = 3       # samples in contact with an end stop
 RX_AAF = 4        # 4 sensors x 2 filter states (transposed direct form II)
-RX_NMISC = 12
+RX_RNG = 12       # noise generator (xorshift64*): high and low 32 bits
+RX_NMISC = 14
 N_INPUTS = 3
 # Re-association only (no "no-NaN" assumptions: the NaN checks must survive).
 _FASTMATH = {"reassoc", "contract"}
@@ -143,8 +151,37 @@ RP_HEAD = 23
 RP_AAF = 24        # b0, b1, b2, a1, a2
 RP_ARRAYS = 29
 # From RP_ARRAYS: A (m x m, continuous, nominal mass), B (m x 3), then for the mass factors
-# scale0 and scale1: Ad (m x m) and Bd (m x 3) of one sub-step. During a mass ramp the sampled
-# matrices are interpolated linearly between the two (exact at both ends).
+# scale0 and scale1: [Ad | Bd] (m x (m + 3), row-major) of one sub-step. During a mass ramp the
+# sampled matrices are interpolated linearly between the two (exact at both ends).
+
+
+def rig_misc_offset(n_bodies: int) -> int:
+    """Index of the bookkeeping block (``RX_*``) in a rig-twin ``pstate``."""
+    return 3 + 2 * n_bodies + N_INPUTS + 2
+
+
+@numba.njit(cache=True)
+def _gaussian_pair(pstate, i):
+    """Two independent standard normals (Marsaglia's polar method) from the xorshift64* kept in
+    pstate[i:i+2] (no sine or cosine: half the cost of Box-Muller)."""
+    while True:
+        x = 2.0 * _next_uniform(pstate, i) - 1.0
+        y = 2.0 * _next_uniform(pstate, i) - 1.0
+        s = x * x + y * y
+        if 0.0 < s < 1.0:
+            f = math.sqrt(-2.0 * math.log(s) / s)
+            return x * f, y * f
+
+
+@numba.njit(cache=True)
+def _next_uniform(pstate, i):
+    s = (np.uint64(pstate[i]) << np.uint64(32)) | np.uint64(pstate[i + 1])
+    s ^= s >> np.uint64(12)
+    s ^= s << np.uint64(25)
+    s ^= s >> np.uint64(27)
+    pstate[i] = float(s >> np.uint64(32))
+    pstate[i + 1] = float(s & np.uint64(0xFFFFFFFF))
+    return float((s * np.uint64(0x2545F4914F6CDD1D)) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
 @numba.njit(cache=True, fastmath=_FASTMATH)
@@ -152,9 +189,10 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
     """Advance rig-twin one sample; ``outputs_out`` = [seat_pan, pelvis, shoulder, head]."""
     n = int(pparams[RP_N])
     m = 3 + 2 * n
-    iw = m
-    ith = m + 1
-    misc = m + 2
+    mz = m + N_INPUTS
+    iw = mz
+    ith = mz + 1
+    misc = mz + 2
     i_f = m - 1
     nsub = int(pparams[RP_NSUB])
     dt = pparams[RP_DT] / nsub
@@ -194,15 +232,19 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
     a0 = base_accel_m_s2
     o_a = RP_ARRAYS
     o_b = o_a + m * m
-    o_d0 = o_b + m * N_INPUTS
-    o_d1 = o_d0 + m * m + m * N_INPUTS
-    x = pstate  # the linear states are pstate[0:m]; the new ones go to the scratch block
+    o_g0 = o_b + m * N_INPUTS
+    o_g1 = o_g0 + m * mz
+    # one set of sampled matrices outside a ramp (frac 0: before, frac 1: after)
+    o_g = o_g1 if frac >= 1.0 else o_g0
+    ramping = 0.0 < frac < 1.0
     xn = misc + RX_NMISC
+    pstate[m] = a0
+    pstate[m + 1] = demand
     in_stop = False
     fnl = 0.0
     for _sub in range(nsub):
-        rs = x[RS_R]
-        vs = x[RS_V]
+        rs = pstate[RS_R]
+        vs = pstate[RS_V]
         fstop = 0.0
         if rs > travel:
             fstop = -kstop * (rs - travel) - cstop * vs
@@ -211,27 +253,26 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
             fstop = -kstop * (rs + travel) - cstop * vs
             in_stop = True
         fnl = -fc * pstate[iw] - cv_extra * vs + fstop
+        pstate[m + 2] = fnl
         for i in range(m):
-            s0 = a0 * pparams[o_d0 + m * m + i * N_INPUTS]
-            s0 += demand * pparams[o_d0 + m * m + i * N_INPUTS + 1]
-            s0 += fnl * pparams[o_d0 + m * m + i * N_INPUTS + 2]
-            for j in range(m):
-                s0 += pparams[o_d0 + i * m + j] * x[j]
-            if frac > 0.0:
-                s1 = a0 * pparams[o_d1 + m * m + i * N_INPUTS]
-                s1 += demand * pparams[o_d1 + m * m + i * N_INPUTS + 1]
-                s1 += fnl * pparams[o_d1 + m * m + i * N_INPUTS + 2]
-                for j in range(m):
-                    s1 += pparams[o_d1 + i * m + j] * x[j]
+            row = o_g + i * mz
+            s0 = 0.0
+            for j in range(mz):
+                s0 += pparams[row + j] * pstate[j]
+            if ramping:
+                row1 = o_g1 + i * mz
+                s1 = 0.0
+                for j in range(mz):
+                    s1 += pparams[row1 + j] * pstate[j]
                 s0 = s0 + frac * (s1 - s0)
             pstate[xn + i] = s0
         for i in range(m):
-            x[i] = pstate[xn + i]
+            pstate[i] = pstate[xn + i]
         # Dahl friction state, exact for the step's (new) velocity
-        v = x[RS_V]
+        v = pstate[RS_V]
         sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
         pstate[iw] = sgn + (pstate[iw] - sgn) * math.exp(-abs(v) * inv_delta * dt)
-        fa = x[i_f]
+        fa = pstate[i_f]
         pstate[ith] += (fa * fa - pstate[ith]) * (dt / pparams[RP_TAUTH])
     pstate[misc + RX_COUNT] = count + 1.0
     if in_stop:
@@ -244,19 +285,27 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
     a2 = pparams[RP_AAF + 4]
     noise = pparams[RP_NOISE]
     q = pparams[RP_Q]
+    g0 = g1 = g2 = g3 = 0.0
+    if noise > 0.0:
+        g0, g1 = _gaussian_pair(pstate, misc + RX_RNG)
+        g2, g3 = _gaussian_pair(pstate, misc + RX_RNG)
     for c in range(4):
         if c == 0:
             row = RS_V
+            g = g0
         elif c == 1:
             row = RS_BODY + n + int(pparams[RP_PELVIS])
+            g = g1
         elif c == 2:
             row = RS_BODY + n + int(pparams[RP_SHOULDER])
+            g = g2
         else:
             row = RS_BODY + n + int(pparams[RP_HEAD])
+            g = g3
         s = pparams[o_b + row * N_INPUTS] * a0 + pparams[o_b + row * N_INPUTS + 2] * fnl
         lin = 0.0
         for j in range(m):
-            lin += pparams[o_a + row * m + j] * x[j]
+            lin += pparams[o_a + row * m + j] * pstate[j]
         if c > 0:
             lin = lin / scale
         raw = lin + s + a0
@@ -264,8 +313,7 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
         yv = b0 * raw + pstate[z1]
         pstate[z1] = b1 * raw - a1 * yv + pstate[z1 + 1]
         pstate[z1 + 1] = b2 * raw - a2 * yv
-        if noise > 0.0:
-            yv += noise * np.random.standard_normal()  # noqa: NPY002 (numba's generator)
+        yv += noise * g
         if q > 0.0:
             yv = q * np.floor(yv / q + 0.5)
         outputs_out[c] = yv
@@ -273,7 +321,17 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
 
 def rig_state_size(n_bodies: int) -> int:
     """Length of the rig-twin ``pstate`` for an occupant with ``n_bodies`` coordinates."""
-    return 2 * (3 + 2 * n_bodies) + 2 + RX_NMISC
+    return rig_misc_offset(n_bodies) + RX_NMISC + 3 + 2 * n_bodies
+
+
+def rig_noise_seed_state(seed: int) -> tuple[float, float]:
+    """The noise generator's (high, low) 32-bit words for ``seed`` (splitmix64, never zero)."""
+    z = (int(seed) + 0x9E3779B97F4A7C15) & 0xFFFFFFFFFFFFFFFF
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & 0xFFFFFFFFFFFFFFFF
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & 0xFFFFFFFFFFFFFFFF
+    z ^= z >> 31
+    z = z or 1
+    return float(z >> 32), float(z & 0xFFFFFFFF)
 
 
 def rig_linear_system(occupant_mass, damping, stiffness, seat_damping, seat_stiffness,
@@ -316,12 +374,6 @@ def _mass_scaled(a: np.ndarray, n: int, scale: float) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True)
-def seed_random(seed):
-    """Seed numba's random generator (used by the plant noise and controllers' kernels)."""
-    np.random.seed(seed)  # noqa: NPY002 (numba's generator)
-
-
 # ---------------------------------------------------------------- Python side
 @dataclass(frozen=True)
 class Occupant:
@@ -355,10 +407,15 @@ class Plant:
     params: np.ndarray
     initial_state: np.ndarray
     description: dict = field(default_factory=dict)
+    noise_state_index: int = -1  # where the noise generator's two words live (-1: no noise)
 
-    def new_state(self) -> np.ndarray:
-        """Return a fresh copy of the initial state (the plant at rest)."""
-        return self.initial_state.copy()
+    def new_state(self, seed: int = 0) -> np.ndarray:
+        """Return a fresh initial state (the plant at rest), its noise generator seeded."""
+        state = self.initial_state.copy()
+        if self.noise_state_index >= 0:
+            i = self.noise_state_index
+            state[i:i + 2] = rig_noise_seed_state(seed)
+        return state
 
     def sensor_index(self, sensor: str) -> int:
         """Index of a sensor name; unknown names are an InputError."""
@@ -378,8 +435,7 @@ class Plant:
             raise InputError("simulate: base and command must be 1-D arrays of equal length")
         if not (np.all(np.isfinite(base)) and np.all(np.isfinite(cmd))):
             raise InputError("simulate: base and command must be finite")
-        seed_random(int(seed))
-        return _open_loop(self.kernel, self.new_state(), self.params, base, cmd,
+        return _open_loop(self.kernel, self.new_state(int(seed)), self.params, base, cmd,
                           len(self.sensor_names))
 
     def write_recording(self, path, base_accel_m_s2, command, seed: int = 0) -> Path:
@@ -606,7 +662,7 @@ def rig_twin(
         ad, bd, *_ = scipy.signal.cont2discrete(
             (_mass_scaled(a_c, n, s), b_c, np.eye(a_c.shape[0]), np.zeros(b_c.shape)),
             head[RP_DT] / head[RP_NSUB], method="zoh")
-        sampled += [ad.ravel(), bd.ravel()]
+        sampled.append(np.hstack([ad, bd]).ravel())
     params = np.concatenate([params, a_c.ravel(), b_c.ravel(), *sampled])
     if not np.all(np.isfinite(params)):
         raise InputError("rig-twin: non-finite parameter (check rig_twin.toml and the fit)")
@@ -618,6 +674,7 @@ def rig_twin(
         kernel=rig_twin_kernel,
         params=params,
         initial_state=np.zeros(rig_state_size(n)),
+        noise_state_index=rig_misc_offset(n) + RX_RNG,
         description={
             "occupant": "empty" if empty else occ.name,
             "occupant_mass_kg": 0.0 if empty else scale0 * occ.total_mass_kg,
@@ -649,7 +706,7 @@ def plant_counters(plant: Plant, pstate: np.ndarray) -> dict[str, float]:
     """Counters kept in a rig-twin state: saturated and end-stop samples (zeros otherwise)."""
     if plant.name != "rig-twin":
         return {"saturated_samples": 0.0, "end_stop_samples": 0.0}
-    misc = 5 + 2 * int(plant.params[RP_N])
+    misc = rig_misc_offset(int(plant.params[RP_N]))
     return {"saturated_samples": float(pstate[misc + RX_SAT]),
             "end_stop_samples": float(pstate[misc + RX_STOP])}
 

@@ -67,3 +67,17 @@ def test_write_recording(tmp_path):
     path = plant.write_recording(tmp_path / "rec.csv", np.ones(100), np.zeros(100))
     rec = read_recording(path)
     assert set(rec.channels) == {"base_accel", "command", "error"}
+
+
+def test_rig_twin_noise_is_seeded_gaussian():
+    plant = plants.rig_twin(occupant="dummy")
+    state = plant.new_state(5)
+    i = plant.noise_state_index
+    draws = np.array([plants._gaussian_pair(state, i) for _ in range(20000)]).ravel()
+    assert abs(draws.mean()) < 0.03 and abs(draws.std() - 1.0) < 0.02
+    assert abs(np.corrcoef(draws[:-1], draws[1:])[0, 1]) < 0.03
+    n = 500
+    base = np.zeros(n)
+    a, b = plant.simulate(base, base, seed=1), plant.simulate(base, base, seed=1)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, plant.simulate(base, base, seed=2))
