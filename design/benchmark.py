@@ -87,6 +87,18 @@ def identify_paths(scenario_name: str, seed: int):
     return secondary, primary
 
 
+@functools.lru_cache(maxsize=16)
+def _uncontrolled(scenario_name: str, seed: int) -> np.ndarray:
+    """The plant's outputs without control (same base and sensor noise as the controlled run),
+    shared by every controller of a (scenario, seed); read-only."""
+    scenario = get_scenario(scenario_name)
+    plant = scenario_plant(scenario)
+    base = base_signal(scenario, seed, plant.fs_hz).base_m_s2
+    off = plant.simulate(base, np.zeros(base.size), seed=seed)
+    off.setflags(write=False)
+    return off
+
+
 def design_for(scenario: Scenario, controller: str, seed: int, base_rms: float):
     """Design ``controller`` for ``scenario`` by its default rules on the identified paths."""
     from design.controllers import design_controller
@@ -153,7 +165,7 @@ def simulate_run(scenario_name: str, controller_name: str, seed: int = 0) -> Run
         exc.base_m_s2, exc.fundamental_hz, reference, err_idx, switch_on,
         n_sensors=len(plant.sensor_names), record=(lo, hi), record_every=every)
     counters = plant_counters(plant, pstate)
-    off = plant.simulate(exc.base_m_s2, np.zeros(n), seed=seed)
+    off = _uncontrolled(scenario.name, seed)
     record = _record(scenario, controller_name, seed, plant, exc, off, on, commands, counters,
                      ctrl, switch_on)
     record["wall_s"] = time.perf_counter() - t0

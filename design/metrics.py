@@ -13,6 +13,7 @@ Broadband attenuation at a frequency: the ratio of Welch spectra averaged over +
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -57,6 +58,11 @@ def wk_analog_response(frequency_hz) -> np.ndarray:
 
 def wk_sos(fs_hz: float) -> np.ndarray:
     """Digital Wk filter as second-order sections (bilinear with pre-warped corners)."""
+    return _wk_sos(float(fs_hz)).copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _wk_sos(fs_hz: float) -> np.ndarray:
     if not (math.isfinite(fs_hz) and fs_hz > 2 * WK_CORNERS_HZ["f2"]):
         raise InputError(f"Wk filter: sampling rate must exceed 200 Hz, got {fs_hz}")
     sos = []
@@ -117,12 +123,21 @@ def attenuation_track(off, on, fs_hz: float, frequencies_hz, window_s: float = 1
     nwin = round(window_s * fs_hz)
     hop = round(hop_s * fs_hz)
     ends = np.arange(nwin, len(on) + 1, hop)
-    out = np.empty(ends.size)
-    for i, e in enumerate(ends):
-        p_off = sum(tone_amplitude(off[e - nwin:e], fs_hz, f) ** 2 for f in frequencies_hz)
-        p_on = sum(tone_amplitude(on[e - nwin:e], fs_hz, f) ** 2 for f in frequencies_hz)
-        out[i] = 10 * np.log10(p_off / max(p_on, 1e-300))
-    return ends / fs_hz, out
+    # every window has the same basis (time from its own start), so the least-squares fit of
+    # tone_amplitude is one pseudo-inverse applied to all windows at once
+    t = np.arange(nwin) / fs_hz
+    win_off = np.lib.stride_tricks.sliding_window_view(np.asarray(off, dtype=float), nwin)
+    win_on = np.lib.stride_tricks.sliding_window_view(np.asarray(on, dtype=float), nwin)
+    win_off, win_on = win_off[ends - nwin], win_on[ends - nwin]
+    p_off = np.zeros(ends.size)
+    p_on = np.zeros(ends.size)
+    for f in frequencies_hz:
+        w = 2 * np.pi * f
+        basis = np.column_stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)])
+        sincos = np.linalg.pinv(basis)[:2]
+        p_off += np.sum((win_off @ sincos.T) ** 2, axis=1)
+        p_on += np.sum((win_on @ sincos.T) ** 2, axis=1)
+    return ends / fs_hz, 10 * np.log10(p_off / np.maximum(p_on, 1e-300))
 
 
 def settling_time(t_s: np.ndarray, att_db: np.ndarray, final_db: float,

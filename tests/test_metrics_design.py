@@ -43,3 +43,18 @@ def test_settling_time():
     t = np.arange(10.0)
     att = np.array([0, 5, 10, 19, 21, 16, 19, 20, 20, 20.0])
     assert metrics.settling_time(t, att, 20.0) == 6.0
+
+
+def test_attenuation_track_equals_windowed_tone_fits():
+    rng = np.random.default_rng(4)
+    fs = 1000.0
+    t = np.arange(6000) / fs
+    off = np.sin(2 * np.pi * 6 * t) + 0.4 * np.sin(2 * np.pi * 12 * t)
+    off = off + 0.05 * rng.standard_normal(t.size)
+    on = off * np.exp(-t) + 0.01 * rng.standard_normal(t.size)
+    ends, track = metrics.attenuation_track(off, on, fs, [6.0, 12.0])
+    for i in (0, 7, ends.size - 1):
+        e = round(ends[i] * fs)
+        p = [sum(metrics.tone_amplitude(x[e - 1000:e], fs, f) ** 2 for f in (6.0, 12.0))
+             for x in (off, on)]
+        assert track[i] == pytest.approx(10 * np.log10(p[0] / p[1]), abs=1e-9)
