@@ -1,8 +1,15 @@
 """``activeseat run``: the main job on the shipped data, one stage after another.
 
-Stage 1 (fitting): joint (mean and dominate) and thesis-mode fits of the thesis's vertical and
-fore-and-aft models to Tables 3.1/3.2, the Table 3.5 comparison, JSON results and plots.
-Later stages are added by their issues, each as a ``run_<stage>_stage(out_dir, quick) -> dict``.
+1. fitting: joint (mean and dominate) and thesis-mode fits of the thesis's vertical and
+   fore-and-aft models to Tables 3.1/3.2, the Table 3.5 comparison, JSON results and plots;
+2. identification: white-noise recordings of the rig twin (sysid CSV), S and P identified from
+   them (PATH.json, Bode plots);
+3. design and export: fxlms, fxlms-online, lqg and ffpi designed on those files (6 Hz), written
+   as CONTROLLER.json, C header and .mat, and each exported file loaded back with
+   ``Runtime.load`` and run in closed loop against the rig twin;
+4. benchmark: the scenario suite for the same four controllers (BENCH.json, key plots);
+5. the section 7.6 reproduction (on-line identification);
+6. ``report.html``: every number in it comes from this run.
 """
 
 from __future__ import annotations
@@ -11,11 +18,24 @@ import argparse
 import time
 from pathlib import Path
 
+import numpy as np
+from tqdm import tqdm
+
+from activeseat.report import render_report, report_sections
+from design import benchmark
+from design.controllers import design_controller
+from design.export import export, write_controller
+from design.runtime import Runtime
+from design.scenarios import get_scenario
 from fitting.compare import THESIS_MODEL, compare_models, format_table, target_data
 from fitting.files import atomic_write_bytes, atomic_write_json, sha256_of_file
 from fitting.fit import fit_model
 from fitting.models import load_model, thesis_parameters
 from fitting.plots import response_plot_png
+from sysid.identify import identify_path
+from sysid.paths import save_path
+from sysid.reproduce import online_identification, online_identification_plot
+from sysid.timeseries import read_recording
 
 FIT_RUNS = (
     ("vertical", "joint", "mean"),
@@ -71,21 +91,210 @@ def run_fitting_stage(out_dir: str | Path, quick: bool = False) -> dict:
     return summary
 
 
+
+IDENTIFICATION_SCENARIO = "rig-single-6hz-sp1"
+DESIGN_FREQUENCIES_HZ = (6.0,)
+SHIPPED_CONTROLLERS = ("fxlms", "fxlms-online", "lqg", "ffpi")
+QUICK_SCENARIOS = ("sim-single-6hz", "rig-single-6hz-sp1", "rig-harmonics-4-6-8-12")
+PLOTTED_RUNS = (
+    ("rig-single-6hz-sp1", "fxlms"),
+    ("rig-harmonics-4-6-8-12", "ffpi"),
+    ("rig-switching-sp1", "fxlms"),
+    ("rig-mass-change", "fxlms-online"),
+)
+
+
+def run_identification_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
+    """Record white-noise identification data on the rig twin and identify S and P from it.
+
+    S: white actuator force (``design.benchmark.IDENT_FORCE_RMS``) with the base at rest; P:
+    white base acceleration with no command; both to the seat-pan accelerometer of
+    ``IDENTIFICATION_SCENARIO``, FIR of that scenario's length (128 taps, as secondary path 1
+    on the rig). The recordings are written in the sysid CSV format and read back, so this is
+    the path a user's own recordings take.
+    """
+    t0 = time.perf_counter()
+    out = Path(out_dir) / "identification"
+    scenario = get_scenario(IDENTIFICATION_SCENARIO)
+    plant = benchmark.scenario_plant(scenario)
+    n = round((0.5 if quick else 1.0) * benchmark.IDENT_DURATION_S * plant.fs_hz)
+    rng = np.random.default_rng(seed)
+    zeros = np.zeros(n)
+    force = benchmark.IDENT_FORCE_RMS[plant.name] * rng.standard_normal(n)
+    base = benchmark.IDENT_BASE_RMS[plant.name] * rng.standard_normal(n)
+    recordings = {
+        "secondary": plant.write_recording(out / "secondary_recording.csv", zeros, force, seed),
+        "primary": plant.write_recording(out / "primary_recording.csv", base, zeros, seed + 1),
+    }
+    inputs = {"secondary": "command", "primary": "base_accel"}
+    summary: dict = {"paths": {}, "fit_percent": {}, "plots": {}, "recordings": {}}
+    for role, csv_path in recordings.items():
+        model = identify_path(read_recording(csv_path), inputs[role], scenario.error_sensor,
+                              "fir", taps=scenario.secondary_taps)
+        path = out / f"{role}.json"
+        save_path(path, model, data_path=str(csv_path))
+        summary["paths"][role] = str(path)
+        summary["recordings"][role] = str(csv_path)
+        summary["fit_percent"][role] = model.fit_percent
+        summary["plots"][role] = str(atomic_write_bytes(out / f"{role}_bode.png",
+                                                        _bode_png(model, role)))
+    summary["plant"] = plant.name
+    summary["error_sensor"] = scenario.error_sensor
+    summary["wall_s"] = round(time.perf_counter() - t0, 2)
+    return summary
+
+
+def _bode_png(model, role: str) -> bytes:
+    """Bode plot of an identified FIR path (magnitude and unwrapped phase, 0.5-100 Hz)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from scipy import signal
+
+    from activeseat.report import figure_png
+
+    f = np.linspace(0.5, min(100.0, model.fs_hz / 2), 400)
+    _, h = signal.freqz(model.taps, 1, worN=f, fs=model.fs_hz)
+    fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    ax[0].semilogy(f, np.abs(h))
+    ax[0].set_ylabel(f"|{role[0].upper()}_hat|")
+    ax[1].plot(f, np.degrees(np.unwrap(np.angle(h))))
+    ax[1].set_ylabel("phase (deg)")
+    ax[1].set_xlabel("frequency (Hz)")
+    fig.suptitle(f"{role} path {model.input} -> {model.output} "
+                 f"(held-out fit {model.fit_percent:.1f} %)")
+    return figure_png(fig)
+
+
+def run_design_stage(out_dir: str | Path, identification: dict, seed: int = 0) -> dict:
+    """Design the shipped controllers on the identified files, export them, and run each
+    exported CONTROLLER.json (``Runtime.load``) in closed loop against the rig twin."""
+    from sysid.paths import load_path
+
+    t0 = time.perf_counter()
+    out = Path(out_dir) / "controllers"
+    paths = identification["paths"]
+    secondary, primary = load_path(paths["secondary"]), load_path(paths["primary"])
+    scenario = get_scenario(IDENTIFICATION_SCENARIO)
+    force_limit_n = benchmark.scenario_plant(scenario).description["force_limit_n"]
+    provenance = {"inputs": [{"role": role, "path": path, "sha256": sha256_of_file(path)}
+                             for role, path in paths.items()]}
+    summary: dict = {"controllers": {}}
+    for kind in SHIPPED_CONTROLLERS:
+        controller = design_controller(kind, secondary, primary,
+                                       frequencies_hz=list(DESIGN_FREQUENCIES_HZ),
+                                       force_limit_n=float(force_limit_n), provenance=provenance)
+        files = {"json": write_controller(out / f"{kind}.json", controller)}
+        files["c-header"] = export(controller, "c-header", out / f"{kind}.h")
+        files["mat"] = export(controller, "mat", out / f"{kind}.mat")
+        shipped = Runtime.load(files["json"]).controller
+        record = benchmark.simulate_run(IDENTIFICATION_SCENARIO, kind, seed,
+                                        controller=shipped).record
+        summary["controllers"][kind] = {
+            "files": {k: str(v) for k, v in files.items()},
+            "closed_loop": record,
+        }
+    summary["wall_s"] = round(time.perf_counter() - t0, 2)
+    return summary
+
+
+def run_benchmark_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
+    """Run the scenario suite for the shipped controllers; write BENCH.json and key plots."""
+    t0 = time.perf_counter()
+    out = Path(out_dir) / "benchmark"
+    scenarios = QUICK_SCENARIOS if quick else benchmark.suite_names()
+    pairs = [(s, c) for s in scenarios for c in SHIPPED_CONTROLLERS]
+    records, plots = [], {}
+    with tqdm(pairs, desc="benchmark", unit="run", leave=False) as bar:
+        for scenario, controller in bar:
+            bar.set_postfix_str(f"{scenario} {controller}")
+            data = benchmark.simulate_run(scenario, controller, seed)
+            records.append(data.record)
+            if (scenario, controller) in PLOTTED_RUNS:
+                plots[f"{scenario} {controller}"] = [
+                    str(p) for p in benchmark.write_plots(data, out / "plots")]
+    atomic_write_json(out / "BENCH.json", records)
+    return {"records": records, "plots": plots, "path": str(out / "BENCH.json"),
+            "table": benchmark.format_table(records),
+            "wall_s": round(time.perf_counter() - t0, 2)}
+
+
+def run_reproduction_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
+    """Section 7.6: off-line and on-line identification of the thesis's S(s), LMS vs FBLMS."""
+    t0 = time.perf_counter()
+    out = Path(out_dir) / "reproduction"
+    kwargs = {"duration_s": 50.0} if quick else {}
+    result = online_identification(seed=seed, **kwargs)
+    atomic_write_json(out / "online_identification.json", result.records)
+    plot = atomic_write_bytes(out / "online_identification.png",
+                              online_identification_plot(result))
+    return {"records": result.records, "plot": str(plot),
+            "wall_s": round(time.perf_counter() - t0, 2)}
+
+
+def run_all(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
+    """Every stage in order; write ``out_dir/report.html`` and ``out_dir/summary.json``."""
+    t0 = time.perf_counter()
+    stages = [
+        ("fitting", lambda: run_fitting_stage(out_dir, quick=quick)),
+        ("identification", lambda: run_identification_stage(out_dir, quick=quick, seed=seed)),
+        ("design", lambda: run_design_stage(out_dir, results["identification"], seed=seed)),
+        ("benchmark", lambda: run_benchmark_stage(out_dir, quick=quick, seed=seed)),
+        ("reproduction", lambda: run_reproduction_stage(out_dir, quick=quick, seed=seed)),
+    ]
+    results: dict = {}
+    with tqdm(stages, desc="activeseat run", unit="stage") as bar:
+        for name, stage in bar:
+            bar.set_postfix_str(name)
+            results[name] = stage()
+    results["wall_s"] = round(time.perf_counter() - t0, 2)
+    results["quick"] = quick
+    html = render_report("activeseat: main job on the shipped data", report_sections(results))
+    results["report"] = str(atomic_write_bytes(Path(out_dir) / "report.html",
+                                               html.encode("utf-8")))
+    atomic_write_json(Path(out_dir) / "summary.json", _summary(results))
+    return results
+
+
+def _summary(results: dict) -> dict:
+    """The JSON-able headline of a run (file paths, wall times, the benchmark records)."""
+    fitting = {k: v for k, v in results["fitting"].items() if k != "tables"}
+    return {
+        "quick": results["quick"],
+        "wall_s": results["wall_s"],
+        "fitting": fitting,
+        "identification": results["identification"],
+        "design": results["design"],
+        "benchmark": {k: v for k, v in results["benchmark"].items() if k != "table"},
+        "reproduction": results["reproduction"],
+        "report": results["report"],
+    }
+
+
 def run(args: argparse.Namespace) -> int:
     """``activeseat run``: every stage in order, results under ``--out``."""
-    fitting = run_fitting_stage(args.out, quick=args.quick)
+    results = run_all(args.out, quick=args.quick, seed=args.seed)
     for direction in ("vertical", "fore-and-aft"):
-        print(fitting["tables"][direction])
+        print(results["fitting"]["tables"][direction])
         print()
-    for name, fit in fitting["fits"].items():
-        print(f"{name:42s} mean GOF {100 * fit['mean_gof']:5.1f} %  ({fit['wall_s']} s)")
-    print(f"fitting stage: {fitting['wall_s']} s -> {Path(args.out) / 'fitting'}")
+    print(results["benchmark"]["table"])
+    print()
+    for kind, entry in results["design"]["controllers"].items():
+        record = entry["closed_loop"]
+        attenuation = record["attenuation_db"][record["error_sensor"]]
+        tones = ", ".join(f"{f} Hz {v:.1f} dB" for f, v in attenuation.items())
+        print(f"exported {kind:13s} -> Runtime.load on {IDENTIFICATION_SCENARIO}: {tones}, "
+              f"watchdog events {record['watchdog_events']}")
+    print(f"report: {results['report']}  ({results['wall_s']} s)")
     return 0
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``run`` sub-command."""
     parser = subparsers.add_parser("run", help="the main job on the shipped data")
-    parser.add_argument("--quick", action="store_true", help="fewer starts (a fast check)")
+    parser.add_argument("--quick", action="store_true",
+                        help="fewer fit starts, shorter records, three scenarios (a first look)")
     parser.add_argument("--out", default="out", help="output folder (default out/)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every random signal")
     parser.set_defaults(handler=run)

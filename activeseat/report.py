@@ -75,3 +75,205 @@ def render_report(title: str, sections: list[Section]) -> str:
             )
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
+
+
+# ----------------------------------------------------------------------- content of the report
+GOF_COLUMNS = ("stht_mag", "stht_phase", "dpmi_mag", "dpmi_phase", "apm_mag", "apm_phase")
+
+
+def _percent(value) -> float | None:
+    return None if value is None else 100.0 * value
+
+
+def _read_png(path: str) -> bytes:
+    with open(path, "rb") as handle:
+        return handle.read()
+
+
+def _tone_db(records: dict, scenario: str, controller: str, sensor: str | None = None):
+    """{frequency: dB} of one run at ``sensor`` (default its error sensor), or None if not run."""
+    record = records.get((scenario, controller))
+    if record is None:
+        return None
+    return record["attenuation_db"][sensor or record["error_sensor"]]
+
+
+def _fitting_section(fitting: dict) -> Section:
+    section = Section("Biodynamic model fits (thesis chapter 3)")
+    section.paragraphs.append(
+        "GOF (%) = 100 (1 - sqrt(sum (ym - yc)^2 / (N - 2)) / |mean(ym)|), model phase aligned "
+        "to the data by multiples of 360 degrees. 'ours' is computed in this run; 'thesis' is "
+        "Table 3.5. The fore-and-aft thesis row does not reproduce (force sign of eq. 3.16/3.17, "
+        "cb = 6210 N s/m outside its own bound; see datasets/README.md): it is shown, not tuned.")
+    for direction, comparison in fitting["comparison"].items():
+        rows = {}
+        for row in comparison["rows"]:
+            rows[f"{row['label']}: ours"] = {k: _percent(row["ours"].get(k)) for k in GOF_COLUMNS}
+            if row["thesis"]:
+                rows[f"{row['label']}: thesis"] = {k: _percent(row["thesis"].get(k))
+                                                   for k in GOF_COLUMNS}
+        table = pd.DataFrame.from_dict(rows, orient="index")
+        table["mean"] = table.mean(axis=1)
+        section.tables.append((f"{direction}: GOF %, ours beside Table 3.5", table))
+    fits = pd.DataFrame.from_dict(
+        {name: {**{k: _percent(fit["gof"].get(k)) for k in GOF_COLUMNS},
+                "mean": _percent(fit["mean_gof"]), "wall_s": fit["wall_s"],
+                "status": fit["status"]}
+         for name, fit in fitting["fits"].items()}, orient="index")
+    section.tables.append(("Fits of this run (GOF %)", fits))
+    section.figures.extend((name, _read_png(path)) for name, path in fitting["plots"].items())
+    return section
+
+
+def _identification_section(identification: dict) -> Section:
+    section = Section("Identified seat paths (rig twin)")
+    section.paragraphs.append(
+        f"White-noise recordings of the {identification['plant']} plant, written as sysid CSV "
+        f"and identified from the files; error sensor {identification['error_sensor']}. "
+        "Held-out fit % = 100 (1 - ||y - y_hat|| / ||y - mean y||) on the last 30 % of each "
+        "record.")
+    table = pd.DataFrame({"file": identification["paths"],
+                          "held-out fit %": identification["fit_percent"]})
+    section.tables.append(("Path files", table))
+    section.figures.extend((f"{role} path", _read_png(path))
+                           for role, path in identification["plots"].items())
+    return section
+
+
+def _design_section(design: dict) -> Section:
+    section = Section("Exported controllers, run from their files")
+    section.paragraphs.append(
+        "Each controller was designed on the identified S and P files at 6 Hz, written as "
+        "CONTROLLER.json, C header and .mat, then loaded back with Runtime.load and run in "
+        "closed loop against the rig twin (rig-single-6hz-sp1): the numbers below are those "
+        "of the exported files.")
+    rows = {}
+    for kind, entry in design["controllers"].items():
+        record = entry["closed_loop"]
+        row = {f"{sensor} 6 Hz dB": values.get("6")
+               for sensor, values in record["attenuation_db"].items()}
+        row.update(force_peak_n=record["force_peak_n"],
+                   saturated_fraction=record["saturated_fraction"],
+                   watchdog_events=record["watchdog_events"],
+                   files=", ".join(entry["files"].values()))
+        rows[kind] = row
+    section.tables.append(("Exported controllers in closed loop",
+                           pd.DataFrame.from_dict(rows, orient="index")))
+    return section
+
+
+def _benchmark_section(bench: dict) -> Section:
+    section = Section("Controller benchmark (scenario suite)")
+    section.paragraphs.append(
+        "Attenuation (dB) at each target frequency from steady-state spectra, uncontrolled "
+        "against controlled with the same seed, over the last seconds of each segment; "
+        "settling = time to stay within 3 dB of the final attenuation (largest over segments); "
+        "Wk r.m.s. at the error sensor (ISO 2631-1), before -> after.")
+    rows = []
+    for r in bench["records"]:
+        sensor = r["error_sensor"]
+        att = r["attenuation_db"][sensor]
+        rows.append({
+            "scenario": r["scenario"], "controller": r["controller"], "error sensor": sensor,
+            "attenuation dB": " ".join(f"{f}:{v:.1f}" for f, v in att.items()) or "-",
+            "settling s": r["settling_s"],
+            "Wk rms before": r["wk_rms_before"][sensor], "Wk rms after": r["wk_rms_after"][sensor],
+            "force peak N": r["force_peak_n"], "saturated": r["saturated_fraction"],
+            "watchdog": r["watchdog_events"],
+        })
+    section.tables.append(("Benchmark records (BENCH.json)", pd.DataFrame(rows)))
+    for name, paths in bench["plots"].items():
+        section.figures.extend((f"{name}: {path.rsplit('_', 1)[-1][:-4]}", _read_png(path))
+                               for path in paths)
+    return section
+
+
+def _reproduction_section(reproduction: dict) -> Section:
+    section = Section("Section 7.6 reproduction: on-line identification of S(s)")
+    section.paragraphs.append(
+        "Thesis: off-line LMS and FBLMS both close to S; on-line with the 10 Hz tone, LMS "
+        "'greatly corrupted', FBLMS 'generally good' (phase error below 90 degrees).")
+    section.tables.append(("Misalignment and phase error", pd.DataFrame(reproduction["records"])))
+    section.figures.append(("S and its estimates (Figures 7.9, 7.11)",
+                            _read_png(reproduction["plot"])))
+    return section
+
+
+def _fmt_db(values, key: str) -> str:
+    if values is None:
+        return "not run"
+    value = values.get(key)
+    return "-" if value is None else f"{value:.1f} dB"
+
+
+def _headline_section(results: dict) -> Section:
+    records = {(r["scenario"], r["controller"]): r for r in results["benchmark"]["records"]}
+    sp1 = "rig-single-6hz-sp1"
+    harmonics = "rig-harmonics-4-6-8-12"
+    rows = [
+        ("6 Hz, seat pan, fxlms (off-line S_hat)", "about 30 dB",
+         _fmt_db(_tone_db(records, sp1, "fxlms"), "6")),
+        ("6 Hz, seat pan, fxlms-online", "about 20 dB",
+         _fmt_db(_tone_db(records, sp1, "fxlms-online"), "6")),
+        ("6 Hz, pelvis, fxlms", "more than 15 dB",
+         _fmt_db(_tone_db(records, sp1, "fxlms", "pelvis"), "6")),
+        ("6 Hz, shoulder, fxlms", "more than 15 dB",
+         _fmt_db(_tone_db(records, sp1, "fxlms", "shoulder"), "6")),
+    ]
+    for tone in ("4", "6", "8", "12"):
+        rows.append((f"4/6/8/12 Hz, {tone} Hz tone, fxlms", "over 20 dB",
+                     _fmt_db(_tone_db(records, harmonics, "fxlms"), tone)))
+        thesis_online = "about 5 dB" if tone == "12" else "about 20 dB"
+        rows.append((f"4/6/8/12 Hz, {tone} Hz tone, fxlms-online", thesis_online,
+                     _fmt_db(_tone_db(records, harmonics, "fxlms-online"), tone)))
+    switching = records.get(("rig-switching-sp1", "fxlms"))
+    rows.append(("switching 3/6/9 -> 4/8/12 -> 5/10/15 Hz: adaptation time, fxlms", "about 8 s",
+                 "not run" if switching is None else
+                 ", ".join("-" if s["settling_s"] is None else f"{s['settling_s']:.1f} s"
+                           for s in switching["segments"])))
+    ffpi = _tone_db(records, sp1, "ffpi")
+    rows.append(("FF+PI, single 6 Hz tone: reduction", "up to about 70 %",
+                 "not run" if ffpi is None else
+                 f"{100 * (1 - 10 ** (-ffpi['6'] / 20)):.0f} % ({ffpi['6']:.1f} dB)"))
+    ffpi_h = _tone_db(records, harmonics, "ffpi")
+    rows.append(("FF+PI, multiple harmonics", "no substantial reduction (five harmonics)",
+                 "not run" if ffpi_h is None else
+                 " ".join(f"{f} Hz {v:.1f} dB" for f, v in ffpi_h.items())))
+    for controller in ("ffpi", "fxlms"):
+        low = records.get(("rig-lowfreq-1hz", controller))
+        thesis = "saturates" if controller == "ffpi" else "no saturation"
+        rows.append((f"6 Hz + 1 Hz disturbance, {controller}: saturated fraction", thesis,
+                     "not run" if low is None else f"{low['saturated_fraction']:.3f}"))
+    for controller in ("lqg", "fxlms-online"):
+        mass = _tone_db(records, "rig-mass-change", controller)
+        design_point = _tone_db(records, sp1, controller)
+        rows.append((f"mass change 55 -> 85 kg, {controller} at 6 Hz (design point)",
+                     "(no thesis number)", f"{_fmt_db(mass, '6')} ({_fmt_db(design_point, '6')})"))
+    fitting = results["fitting"]["fits"]
+    joint = fitting.get("gan2015-vertical-joint")
+    rows.append(("vertical model mean GOF", "84.6 % (averaged per-function fits)",
+                 "-" if joint is None else f"{100 * joint['mean_gof']:.1f} % (joint fit)"))
+    table = pd.DataFrame(rows, columns=["result", "thesis", "this run"])
+    section = Section("The thesis's headline numbers beside ours")
+    section.paragraphs.append(
+        "Thesis values are from the rig with the 55 kg dummy (chapters 6 and 8); ours from the "
+        "rig twin in this run. Where a finding does not appear, the table shows it as measured.")
+    section.tables.append(("Headline results", table))
+    return section
+
+
+def report_sections(results: dict) -> list[Section]:
+    """The report's sections, built only from the results of one ``activeseat run``."""
+    overview = Section("This run")
+    overview.paragraphs.append(
+        f"{'Quick' if results['quick'] else 'Full'} run in {results['wall_s']} s. Every number "
+        "and figure below was computed by this run; the thesis's values are quoted beside ours.")
+    return [
+        overview,
+        _headline_section(results),
+        _fitting_section(results["fitting"]),
+        _identification_section(results["identification"]),
+        _design_section(results["design"]),
+        _benchmark_section(results["benchmark"]),
+        _reproduction_section(results["reproduction"]),
+    ]

@@ -137,8 +137,14 @@ class RunData:
     record: dict
 
 
-def simulate_run(scenario_name: str, controller_name: str, seed: int = 0) -> RunData:
-    """Run one (scenario, controller, seed) and compute its record; keep the arrays."""
+def simulate_run(scenario_name: str, controller_name: str, seed: int = 0,
+                 controller=None) -> RunData:
+    """Run one (scenario, controller, seed) and compute its record; keep the arrays.
+
+    ``controller`` runs a given controller object (e.g. ``Runtime.load(...).controller`` of an
+    exported CONTROLLER.json) instead of the one designed by the default rules; it must be of
+    kind ``controller_name``.
+    """
     t0 = time.perf_counter()
     scenario = get_scenario(scenario_name)
     check_controller(controller_name)
@@ -152,7 +158,13 @@ def simulate_run(scenario_name: str, controller_name: str, seed: int = 0) -> Run
     rng = np.random.default_rng(seed + 104729)
     noise = plant.params[13] if plant.name == "rig-twin" else 0.0
     reference = exc.base_m_s2 + noise * rng.standard_normal(n)
-    ctrl = design_for(scenario, controller_name, seed, float(np.std(exc.base_m_s2)))
+    if controller is None:
+        ctrl = design_for(scenario, controller_name, seed, float(np.std(exc.base_m_s2)))
+    elif controller.config["controller"] != controller_name:
+        raise InputError(f"controller: a {controller.config['controller']!r} controller given "
+                         f"for a {controller_name!r} run")
+    else:
+        ctrl = controller
     ctrl.reset()
     err_idx = plant.sensor_index(scenario.error_sensor)
     switch_on = round(scenario.switch_on_s * fs)
