@@ -17,6 +17,7 @@ import functools
 import math
 
 import numpy as np
+import scipy.ndimage
 import scipy.signal
 
 from fitting.errors import InputError
@@ -141,14 +142,21 @@ def attenuation_track(off, on, fs_hz: float, frequencies_hz, window_s: float = 1
 
 
 def settling_time(t_s: np.ndarray, att_db: np.ndarray, final_db: float,
-                  tolerance_db: float = 3.0) -> float:
+                  tolerance_db: float = 3.0, median_s: float = 2.0) -> float:
     """First time after which the attenuation stays within ``tolerance_db`` of ``final_db``.
 
-    Returns NaN-free values: the end of the track when it never settles.
+    The track is first smoothed by a running median over ``median_s`` seconds: once a notch
+    is 60-70 dB deep the residual tone is near the sensor noise and its 1-s estimate scatters
+    by about +-4 dB from window to window, which is the estimator's noise, not the controller
+    leaving its final attenuation. ``median_s=0`` applies the criterion to the raw track.
+    Returns the end of the track when it never settles (NaN for an empty track).
     """
-    ok = att_db >= final_db - tolerance_db
-    if ok.size == 0:
+    if att_db.size == 0:
         return float("nan")
+    if median_s > 0 and t_s.size > 1:
+        points = max(1, round(median_s / float(t_s[1] - t_s[0])))
+        att_db = scipy.ndimage.median_filter(att_db, size=points, mode="nearest")
+    ok = att_db >= final_db - tolerance_db
     bad = np.flatnonzero(~ok)
     if bad.size == 0:
         return float(t_s[0])

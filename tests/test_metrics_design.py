@@ -42,7 +42,17 @@ def test_attenuation_of_synthetic_tones():
 def test_settling_time():
     t = np.arange(10.0)
     att = np.array([0, 5, 10, 19, 21, 16, 19, 20, 20, 20.0])
-    assert metrics.settling_time(t, att, 20.0) == 6.0
+    assert metrics.settling_time(t, att, 20.0, median_s=0) == 6.0
+
+
+def test_settling_time_ignores_single_window_scatter_but_not_a_real_drop():
+    t = np.arange(0.0, 30.0, 0.25)
+    converged = np.where(t < 3.0, 20 * t, 70.0)
+    scatter = converged + np.where(np.arange(t.size) % 9 == 0, -5.0, 0.0)
+    assert metrics.settling_time(t, scatter, 70.0, median_s=0) > 25.0
+    assert metrics.settling_time(t, scatter, 70.0) == pytest.approx(3.0, abs=0.5)
+    dropped = np.where((t > 12) & (t < 16), 50.0, scatter)
+    assert metrics.settling_time(t, dropped, 70.0) >= 16.0
 
 
 def test_attenuation_track_equals_windowed_tone_fits():
