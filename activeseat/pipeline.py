@@ -7,7 +7,7 @@
 3. design and export: fxlms, fxlms-online, lqg and ffpi designed on those files (6 Hz), written
    as CONTROLLER.json, C header and .mat, and each exported file loaded back with
    ``Runtime.load`` and run in closed loop against the rig twin;
-4. benchmark: the scenario suite for the same four controllers (BENCH.json, key plots);
+4. benchmark: the scenario suite for those four and fxlms-broadband (BENCH.json, key plots);
 5. the section 7.6 reproduction (on-line identification);
 6. ``report.html``: every number in it comes from this run.
 """
@@ -101,6 +101,7 @@ PLOTTED_RUNS = (
     ("rig-harmonics-4-6-8-12", "ffpi"),
     ("rig-switching-sp1", "fxlms"),
     ("rig-mass-change", "fxlms-online"),
+    ("rig-road", "fxlms-broadband"),
 )
 
 
@@ -200,11 +201,12 @@ def run_design_stage(out_dir: str | Path, identification: dict, seed: int = 0) -
 
 
 def run_benchmark_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
-    """Run the scenario suite for the shipped controllers; write BENCH.json and key plots."""
+    """Run the scenario suite for every controller (the shipped four and fxlms-broadband, the
+    one meant for broadband input); write BENCH.json and key plots."""
     t0 = time.perf_counter()
     out = Path(out_dir) / "benchmark"
     scenarios = QUICK_SCENARIOS if quick else benchmark.suite_names()
-    pairs = [(s, c) for s in scenarios for c in SHIPPED_CONTROLLERS]
+    pairs = [(s, c) for s in scenarios for c in benchmark.CONTROLLERS]
     records, plots = [], {}
     with tqdm(pairs, desc="benchmark", unit="run", leave=False) as bar:
         for scenario, controller in bar:
