@@ -191,6 +191,7 @@ def _spectra_plot(est, args) -> bytes:
 def _identify(args: argparse.Namespace) -> int:
     from sysid.identify import identify_path
     from sysid.paths import save_path
+    from sysid.plots import path_bode_png
     from sysid.timeseries import read_recording
 
     _check_out(args.out, ".json")
@@ -200,7 +201,7 @@ def _identify(args: argparse.Namespace) -> int:
     model = identify_path(rec, args.input, args.output, args.method, args.taps, args.modes,
                           args.step)
     w, fit, modes = model.taps, model.fit_percent, model.modes
-    png = _path_plot(model) if args.plot else None
+    png = path_bode_png(model) if args.plot else None
     save_path(args.out, model, data_path=args.data)
     if png is not None:
         atomic_write_bytes(args.plot, png)
@@ -211,27 +212,6 @@ def _identify(args: argparse.Namespace) -> int:
                                                  strict=True))
     print(f"identify {args.method}: {w.size} taps, held-out fit {fit:.1f} %{extra} -> {args.out}")
     return 0
-
-
-def _path_plot(model) -> bytes:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from scipy import signal
-
-    f = np.linspace(0.5, min(100.0, model.fs_hz / 2), 400)
-    _, h = signal.freqz(model.taps, 1, worN=f, fs=model.fs_hz)
-    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    ax[0].semilogy(f, np.abs(h))
-    ax[0].set_ylabel("|S_hat|")
-    ax[1].plot(f, np.degrees(np.unwrap(np.angle(h))))
-    ax[1].set_ylabel("phase (deg)")
-    ax[1].set_xlabel("frequency (Hz)")
-    fig.suptitle(f"{model.method}: {model.input} -> {model.output}")
-    data = _png(fig)
-    plt.close(fig)
-    return data
 
 
 def _reproduce(args: argparse.Namespace) -> int:

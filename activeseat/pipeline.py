@@ -34,6 +34,7 @@ from fitting.models import load_model, thesis_parameters
 from fitting.plots import response_plot_png
 from sysid.identify import identify_path
 from sysid.paths import save_path
+from sysid.plots import path_bode_png
 from sysid.reproduce import online_identification, online_identification_plot
 from sysid.timeseries import read_recording
 
@@ -138,34 +139,11 @@ def run_identification_stage(out_dir: str | Path, quick: bool = False, seed: int
         summary["recordings"][role] = str(csv_path)
         summary["fit_percent"][role] = model.fit_percent
         summary["plots"][role] = str(atomic_write_bytes(out / f"{role}_bode.png",
-                                                        _bode_png(model, role)))
+                                                        path_bode_png(model)))
     summary["plant"] = plant.name
     summary["error_sensor"] = scenario.error_sensor
     summary["wall_s"] = round(time.perf_counter() - t0, 2)
     return summary
-
-
-def _bode_png(model, role: str) -> bytes:
-    """Bode plot of an identified FIR path (magnitude and unwrapped phase, 0.5-100 Hz)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from scipy import signal
-
-    from activeseat.report import figure_png
-
-    f = np.linspace(0.5, min(100.0, model.fs_hz / 2), 400)
-    _, h = signal.freqz(model.taps, 1, worN=f, fs=model.fs_hz)
-    fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    ax[0].semilogy(f, np.abs(h))
-    ax[0].set_ylabel(f"|{role[0].upper()}_hat|")
-    ax[1].plot(f, np.degrees(np.unwrap(np.angle(h))))
-    ax[1].set_ylabel("phase (deg)")
-    ax[1].set_xlabel("frequency (Hz)")
-    fig.suptitle(f"{role} path {model.input} -> {model.output} "
-                 f"(held-out fit {model.fit_percent:.1f} %)")
-    return figure_png(fig)
 
 
 def run_design_stage(out_dir: str | Path, identification: dict, seed: int = 0) -> dict:
