@@ -13,18 +13,28 @@ evaluation). The starts are run alternately (CasADi start i, then scipy start i)
 see the same load on a shared machine. The objective of each best result is recomputed with the
 same numpy residual function.
 
+The per-frequency value, gradient and Gauss-Newton functions are compiled C cached on disk
+(:mod:`fitting.compiled`: built once per machine, like numba's ``cache=True``). The cache is
+primed explicitly before timing, so the headline ``speedup`` is the steady state of every run
+after the first (warm cache: building = loading the libraries). ``speedup_cold`` is the first run
+on a machine: the same solves plus the build timed once into an empty temporary cache (code
+generation and gcc included).
+
 Usage: python benchmarks/fit_speed.py [--starts N] [--seed S]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import tempfile
 import time
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from fitting.compare import target_data
+from fitting.compiled import CACHE_ENV
 from fitting.fit import FitProblem, start_points
 from fitting.models import load_model
 
@@ -37,10 +47,26 @@ def main() -> None:
 
     spec = load_model("gan2015-vertical")
     data = target_data("vertical")
-    t0 = time.perf_counter()
-    problem = FitProblem(spec, data, spec.bounds)  # symbolic model and solver, built once
     keys, weights = data.keys, (1.0,) * len(data.keys)
-    problem.solver(keys, weights, False, least_squares=True)
+
+    def build() -> FitProblem:
+        problem = FitProblem(spec, data, spec.bounds)  # symbolic model and solver, built once
+        problem.solver(keys, weights, False, least_squares=True)
+        return problem
+
+    saved = os.environ.get(CACHE_ENV)
+    with tempfile.TemporaryDirectory() as empty:
+        os.environ[CACHE_ENV] = empty
+        t0 = time.perf_counter()
+        build()
+        cold_build_s = time.perf_counter() - t0
+    if saved is None:
+        del os.environ[CACHE_ENV]
+    else:
+        os.environ[CACHE_ENV] = saved
+    build()  # prime the cache (compiles only if this machine has not yet)
+    t0 = time.perf_counter()
+    problem = build()
     build_s = time.perf_counter() - t0
     starts = start_points(spec.bounds, problem.names, args.starts, args.seed)
 
@@ -66,13 +92,15 @@ def main() -> None:
         scipy_best = min(scipy_best, objective(result.x))
 
     print(f"starts: {args.starts} (seed {args.seed}), parameters: {len(problem.names)}")
-    print(f"casadi/ipopt: {casadi_s:.3f} s (of which building {build_s:.3f} s), "
+    casadi_cold_s = casadi_s - build_s + cold_build_s
+    print(f"casadi/ipopt: {casadi_s:.3f} s (of which building {build_s:.3f} s, warm cache), "
           f"best objective {casadi_best:.6g}")
+    print(f"casadi/ipopt, cold cache: {casadi_cold_s:.3f} s (building {cold_build_s:.3f} s)")
     print(f"scipy trf   : {scipy_s:.3f} s, best objective {scipy_best:.6g} "
           f"({evaluations} residual evaluations, Jacobians not counted)")
     print(
-        f"speedup={scipy_s / casadi_s:.1f} objective_casadi={casadi_best:.6g} "
-        f"objective_scipy={scipy_best:.6g}"
+        f"speedup={scipy_s / casadi_s:.1f} speedup_cold={scipy_s / casadi_cold_s:.1f} "
+        f"objective_casadi={casadi_best:.6g} objective_scipy={scipy_best:.6g}"
     )
 
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from fitting.compiled import compiled
 from fitting.data import FUNCTIONS, ResponseData
 from fitting.errors import InputError
 from fitting.gof import aligned_phase_deg, gof_table, mean_gof, model_curves
@@ -107,6 +108,7 @@ class FitProblem:
         w = ca.SX.sym("w")
         ref = ca.SX.sym("ref", len(self.phase_keys))
         measured = ca.SX.sym("measured", len(self.keys))
+        scale = ca.SX.sym("scale", len(self.keys))
         values = {name: ca.exp(u[i]) for i, name in enumerate(self.names)}
         response = _response_real(assemble(spec, values, zero=0.0), w)
         rows = {"stht": 0, "dpmi": 2, "apm": 4}
@@ -122,13 +124,13 @@ class FitProblem:
                 ri = ca.sin(np.pi / 180 * r)
                 # H * exp(-j ref): its angle is the model phase relative to ref
                 computed = r + 180 / np.pi * ca.atan2(im * rr - re * ri, re * rr + im * ri)
-            curve = data.curves[key]
-            scale = abs(float(np.mean(curve))) * np.sqrt(nf - 2)
-            residuals.append((measured[i] - computed) / scale)
+            residuals.append((measured[i] - computed) / scale[i])
         residual = ca.vertcat(*residuals)
-        inputs = [u, w, ref, measured]
+        inputs = [u, w, ref, measured, scale]
         point = ca.Function("residual_point", inputs, [residual])
-        point_jac = ca.Function("residual_point_jac", inputs, [ca.jacobian(residual, u)])
+        jacobian = ca.jacobian(residual, u)
+        point_jac = ca.Function("residual_point_jac", inputs, [jacobian])
+        self._point_sx = (inputs, residual, jacobian)
         # symbolic NLP variables: x (MX) and the phase references p = vec(ref) (MX)
         self.u = ca.MX.sym("u", n)
         self.ref = ca.MX.sym("ref", len(self.phase_keys), nf)
@@ -137,7 +139,9 @@ class FitProblem:
             ca.DM(2 * np.pi * data.frequency_hz).T,
             self.ref,
             ca.DM(np.array([data.curves[k] for k in self.keys])),
+            ca.DM([abs(float(np.mean(data.curves[k]))) * np.sqrt(nf - 2) for k in self.keys]),
         ]
+        self._point_args = args
         #: residual matrix, one row per curve, one column per frequency
         self.residual_matrix = point.map(nf)(*args)
         #: its Jacobian, one row per curve, [d r(f_1)/du, ..., d r(f_nf)/du] side by side
@@ -186,10 +190,17 @@ class FitProblem:
             options = dict(IPOPT_OPTIONS)
             p = ca.vec(self.ref)
             if least_squares:
-                residual, jac = self._stacked(index, np.sqrt(weights))
-                objective = 0.5 * ca.sumsqr(residual)
-                if not constrained:
-                    options["hess_lag"] = _gauss_newton_hessian(jac, self.u, p)
+                if constrained:
+                    raise ValueError("least-squares fits are unconstrained")
+                weight = np.zeros(len(self.keys))
+                weight[index] = np.sqrt(weights)
+                functions = self._least_squares_functions(weight)
+                objective = functions["value"](self.u, p)
+                options["grad_f"] = ca.Function(
+                    "nlp_grad_f", [self.u, p], functions["gradient"](self.u, p),
+                    ["x", "p"], ["f", "grad_f_x"],
+                )
+                options["hess_lag"] = _gauss_newton_hessian(functions["gauss_newton"], self.u, p)
             else:
                 objective = -ca.dot(ca.DM(wv), self.gof_expr[index])
             nlp = {"x": self.u, "p": p, "f": objective}
@@ -197,6 +208,37 @@ class FitProblem:
                 nlp["g"] = self.gof_expr
             self._solvers[key] = ca.nlpsol("fit", "ipopt", nlp, options)
         return self._solvers[key]
+
+    def _least_squares_functions(self, weight: np.ndarray) -> dict[str, ca.Function]:
+        """Functions of (x, p): ``value`` ``0.5 |r|^2``, ``gradient`` (it, ``J^T r``) and
+        ``gauss_newton`` (upper triangle of ``J^T J``), ``r`` the residuals times ``weight``.
+
+        Each is the sum over the frequencies of a per-frequency SX function compiled to C and
+        cached (:mod:`fitting.compiled`; the SX virtual machine if no compiler works). The data
+        are inputs of those functions, so the compiled code serves any dataset of the model.
+        """
+        inputs, residual, jacobian = self._point_sx
+        sqrt_weight = ca.SX.sym("sqrt_weight", len(self.keys))
+        jac = ca.mtimes(ca.diag(sqrt_weight), jacobian)
+        value = 0.5 * ca.sumsqr(sqrt_weight * residual)
+        point_inputs = [*inputs, sqrt_weight]
+        point = {
+            # with jac_<name>: CasADi differentiates the NLP's objective once at setup
+            "value": ([value], True),
+            # reverse mode: a few times the cost of the value, far less than J
+            "gradient": ([value, ca.gradient(value, inputs[0])], False),
+            "gauss_newton": ([ca.triu(ca.mtimes(jac.T, jac))], False),
+        }
+        nf = self.data.frequency_hz.size
+        shared = [0, 4, 5]  # u, scale, weight: the same at every frequency
+        args = [*self._point_args, ca.DM(weight)]
+        p = ca.vec(self.ref)
+        functions = {}
+        for name, (outputs, with_jacobian) in point.items():
+            function = compiled(ca.Function(f"fit_ls_{name}", point_inputs, outputs), with_jacobian)
+            summed = function.map(f"{name}_sum", "serial", nf, shared, list(range(len(outputs))))
+            functions[name] = ca.Function(f"fit_ls_{name}_x_p", [self.u, p], summed.call(args))
+        return functions
 
     def normalised_residuals(self, x: np.ndarray) -> np.ndarray:
         """Residuals of every curve divided by ``|mean| sqrt(N - 2)`` (numpy; GOF_k = 1 - |r_k|)."""
@@ -263,11 +305,11 @@ class FitProblem:
         return True
 
 
-def _gauss_newton_hessian(jac: ca.MX, u: ca.MX, p: ca.MX) -> ca.Function:
+def _gauss_newton_hessian(triu_jtj: ca.Function, u: ca.MX, p: ca.MX) -> ca.Function:
     """IPOPT's Hessian of the Lagrangian for ``0.5 |r|^2``: ``lam_f J^T J`` (upper triangle)."""
     lam_f = ca.MX.sym("lam_f")
     lam_g = ca.MX.sym("lam_g", 0)
-    hess = ca.triu(lam_f * ca.mtimes(jac.T, jac))
+    hess = lam_f * triu_jtj(u, p)
     return ca.Function(
         "nlp_hess_l", [u, p, lam_f, lam_g], [hess],
         ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"],
