@@ -1,5 +1,5 @@
-"""Sub-commands of the design area: ``benchmark`` (controllers on the scenario suite) and
-``calibrate`` (the rig-twin calibration report)."""
+"""Sub-commands of the design area: ``benchmark`` (controllers on the scenario suite),
+``calibrate`` (the rig-twin calibration report) and ``record`` (a plant's recording)."""
 
 from __future__ import annotations
 
@@ -23,6 +23,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     cal = subparsers.add_parser("calibrate", help="rig-twin calibration report (chapter 5)")
     cal.add_argument("--json", action="store_true", help="print the report as JSON")
     cal.set_defaults(handler=_calibrate)
+    rec = subparsers.add_parser(
+        "record", help="simulate a plant and write a rig recording (sysid CSV format)")
+    rec.add_argument("--plant", default="rig-twin", help="rig-twin (default) or thesis-sim")
+    rec.add_argument("--occupant", default="model", choices=["model", "dummy", "empty"],
+                     help="rig-twin occupant: fitted 5-DOF model, 55 kg dummy, or empty seat")
+    rec.add_argument("--duration-s", type=float, default=20.0)
+    rec.add_argument("--command-rms", type=float, default=0.0,
+                     help="white noise on the actuator command (N for rig-twin)")
+    rec.add_argument("--base-rms", type=float, default=0.0,
+                     help="white base acceleration (m/s^2)")
+    rec.add_argument("--base", help="base acceleration from a recording CSV (e.g. of "
+                     "`activeseat excite`) instead of white noise")
+    rec.add_argument("--base-channel", default="base_accel", help="channel of --base")
+    rec.add_argument("--seed", type=int, default=0)
+    rec.add_argument("--out", required=True, help="recording CSV to write")
+    rec.set_defaults(handler=_record)
 
 
 def _benchmark(args: argparse.Namespace) -> int:
@@ -74,4 +90,45 @@ def _calibrate(args: argparse.Namespace) -> int:
     print(f"with the dummy: first resonance {first:.1f}"
           f" Hz (base 0.1 g), {report['dummy_first_resonance_force_hz']:.1f} Hz (actuator force)"
           f" (thesis: below 10 Hz) -> {'ok' if report['dummy_ok'] else 'NOT MET'}")
+    return 0
+
+
+def _record(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from design.plants import build_plant
+
+    if not args.out.lower().endswith(".csv"):
+        raise InputError(f"--out: {args.out!r} must be a .csv file")
+    for option, value in (("--command-rms", args.command_rms), ("--base-rms", args.base_rms)):
+        if not (np.isfinite(value) and value >= 0):
+            raise InputError(f"{option}: must be a finite number >= 0, got {value}")
+    if args.seed < 0:
+        raise InputError(f"--seed: must be >= 0, got {args.seed}")
+    options = {}
+    if args.plant == "rig-twin":
+        options["occupant"] = None if args.occupant == "empty" else args.occupant
+    elif args.occupant != "model":
+        raise InputError(f"--occupant: {args.plant} has no occupant")
+    plant = build_plant(args.plant, **options)
+    rng = np.random.default_rng(args.seed)
+    if args.base:
+        from sysid.timeseries import read_recording
+
+        recording = read_recording(args.base)
+        if recording.fs_hz != plant.fs_hz:
+            raise InputError(f"{args.base}: sampled at {recording.fs_hz:g} Hz, the plant runs "
+                             f"at {plant.fs_hz:g} Hz")
+        base = recording.channel(args.base_channel)
+        if args.base_rms:
+            raise InputError("--base-rms: give either --base or --base-rms, not both")
+    else:
+        if not args.duration_s > 0:
+            raise InputError(f"--duration-s: must be > 0, got {args.duration_s}")
+        n = round(args.duration_s * plant.fs_hz)
+        base = args.base_rms * rng.standard_normal(n)
+    command = args.command_rms * rng.standard_normal(base.size)
+    plant.write_recording(args.out, base, command, seed=args.seed)
+    print(f"recorded {base.size} samples of {plant.name} ({', '.join(plant.sensor_names)}) "
+          f"-> {args.out}")
     return 0
