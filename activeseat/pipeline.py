@@ -180,11 +180,13 @@ def run_design_stage(out_dir: str | Path, identification: dict, seed: int = 0) -
 
 def run_benchmark_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
     """Run the scenario suite for every controller (the shipped four and fxlms-broadband, the
-    one meant for broadband input); write BENCH.json and key plots."""
+    one meant for broadband input; ``quick``: three scenarios, the shipped four); write
+    BENCH.json and key plots."""
     t0 = time.perf_counter()
     out = Path(out_dir) / "benchmark"
     scenarios = QUICK_SCENARIOS if quick else benchmark.suite_names()
-    pairs = [(s, c) for s in scenarios for c in benchmark.CONTROLLERS]
+    controllers = SHIPPED_CONTROLLERS if quick else benchmark.CONTROLLERS
+    pairs = [(s, c) for s in scenarios for c in controllers]
     records, plots = [], {}
     with tqdm(pairs, desc="benchmark", unit="run", leave=False) as bar:
         for scenario, controller in bar:
