@@ -222,23 +222,30 @@ class FitProblem:
         jac = ca.mtimes(ca.diag(sqrt_weight), jacobian)
         value = 0.5 * ca.sumsqr(sqrt_weight * residual)
         point_inputs = [*inputs, sqrt_weight]
-        point = {
-            # with jac_<name>: CasADi differentiates the NLP's objective once at setup
-            "value": ([value], True),
+        point = {  # name: outputs, summed over the frequencies?, with jac_<name>?
+            # the jacobian: CasADi differentiates the NLP's objective once at setup
+            "value": ([value], True, True),
             # reverse mode: a few times the cost of the value, far less than J
-            "gradient": ([value, ca.gradient(value, inputs[0])], False),
-            "gauss_newton": ([ca.triu(ca.mtimes(jac.T, jac))], False),
+            "gradient": ([value, ca.gradient(value, inputs[0])], True, False),
+            "jacobian": ([jac], False, False),
         }
         nf = self.data.frequency_hz.size
         shared = [0, 4, 5]  # u, scale, weight: the same at every frequency
         args = [*self._point_args, ca.DM(weight)]
         p = ca.vec(self.ref)
         functions = {}
-        for name, (outputs, with_jacobian) in point.items():
+        for name, (outputs, summed, with_jacobian) in point.items():
             function = compiled(ca.Function(f"fit_ls_{name}", point_inputs, outputs), with_jacobian)
-            summed = function.map(f"{name}_sum", "serial", nf, shared, list(range(len(outputs))))
-            functions[name] = ca.Function(f"fit_ls_{name}_x_p", [self.u, p], summed.call(args))
-        return functions
+            reduced = list(range(len(outputs))) if summed else []
+            mapped = function.map(f"{name}_map", "serial", nf, shared, reduced).call(args)
+            functions[name] = mapped
+        # J^T J as one dense product: the per-frequency J blocks side by side, curve-major
+        jac_t = ca.reshape(functions.pop("jacobian")[0].T, self.u.numel(), -1)
+        functions["gauss_newton"] = [ca.triu(ca.mtimes(jac_t, jac_t.T))]
+        return {
+            name: ca.Function(f"fit_ls_{name}_x_p", [self.u, p], outputs)
+            for name, outputs in functions.items()
+        }
 
     def normalised_residuals(self, x: np.ndarray) -> np.ndarray:
         """Residuals of every curve divided by ``|mean| sqrt(N - 2)`` (numpy; GOF_k = 1 - |r_k|)."""
