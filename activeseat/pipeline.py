@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from activeseat.report import render_report, report_sections
+from activeseat.report import headline_findings, render_report, report_sections
 from design import benchmark
 from design.controllers import design_controller
 from design.export import export, write_controller
@@ -268,6 +268,9 @@ def run(args: argparse.Namespace) -> int:
         tones = ", ".join(f"{f} Hz {v:.1f} dB" for f, v in attenuation.items())
         print(f"exported {kind:13s} -> Runtime.load on {IDENTIFICATION_SCENARIO}: {tones}, "
               f"watchdog events {record['watchdog_events']}")
+    print()
+    print("The thesis's headline results beside this run's:")
+    print(headline_findings(results).to_string(index=False))
     print(f"report: {results['report']}  ({results['wall_s']} s)")
     return 0
 

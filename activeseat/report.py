@@ -90,14 +90,6 @@ def _read_png(path: str) -> bytes:
         return handle.read()
 
 
-def _tone_db(records: dict, scenario: str, controller: str, sensor: str | None = None):
-    """{frequency: dB} of one run at ``sensor`` (default its error sensor), or None if not run."""
-    record = records.get((scenario, controller))
-    if record is None:
-        return None
-    return record["attenuation_db"][sensor or record["error_sensor"]]
-
-
 def _fitting_section(fitting: dict) -> Section:
     section = Section("Biodynamic model fits (thesis chapter 3)")
     section.paragraphs.append(
@@ -199,66 +191,96 @@ def _reproduction_section(reproduction: dict) -> Section:
     return section
 
 
-def _fmt_db(values, key: str) -> str:
-    if values is None:
-        return "not run"
-    value = values.get(key)
+def _fmt_db(value) -> str:
     return "-" if value is None else f"{value:.1f} dB"
 
 
-def _headline_section(results: dict) -> Section:
+def headline_findings(results: dict) -> pd.DataFrame:
+    """The thesis's headline results beside this run's, each with the criterion it is judged
+    by and whether it appears (``yes``, ``NO``, or ``not run`` in a quick run)."""
     records = {(r["scenario"], r["controller"]): r for r in results["benchmark"]["records"]}
-    sp1 = "rig-single-6hz-sp1"
-    harmonics = "rig-harmonics-4-6-8-12"
-    rows = [
-        ("6 Hz, seat pan, fxlms (off-line S_hat)", "about 30 dB",
-         _fmt_db(_tone_db(records, sp1, "fxlms"), "6")),
-        ("6 Hz, seat pan, fxlms-online", "about 20 dB",
-         _fmt_db(_tone_db(records, sp1, "fxlms-online"), "6")),
-        ("6 Hz, pelvis, fxlms", "more than 15 dB",
-         _fmt_db(_tone_db(records, sp1, "fxlms", "pelvis"), "6")),
-        ("6 Hz, shoulder, fxlms", "more than 15 dB",
-         _fmt_db(_tone_db(records, sp1, "fxlms", "shoulder"), "6")),
-    ]
-    for tone in ("4", "6", "8", "12"):
-        rows.append((f"4/6/8/12 Hz, {tone} Hz tone, fxlms", "over 20 dB",
-                     _fmt_db(_tone_db(records, harmonics, "fxlms"), tone)))
-        thesis_online = "about 5 dB" if tone == "12" else "about 20 dB"
-        rows.append((f"4/6/8/12 Hz, {tone} Hz tone, fxlms-online", thesis_online,
-                     _fmt_db(_tone_db(records, harmonics, "fxlms-online"), tone)))
-    switching = records.get(("rig-switching-sp1", "fxlms"))
-    rows.append(("switching 3/6/9 -> 4/8/12 -> 5/10/15 Hz: adaptation time, fxlms", "about 8 s",
-                 "not run" if switching is None else
-                 ", ".join("-" if s["settling_s"] is None else f"{s['settling_s']:.1f} s"
-                           for s in switching["segments"])))
-    ffpi = _tone_db(records, sp1, "ffpi")
-    rows.append(("FF+PI, single 6 Hz tone: reduction", "up to about 70 %",
-                 "not run" if ffpi is None else
-                 f"{100 * (1 - 10 ** (-ffpi['6'] / 20)):.0f} % ({ffpi['6']:.1f} dB)"))
-    ffpi_h = _tone_db(records, harmonics, "ffpi")
-    rows.append(("FF+PI, multiple harmonics", "no substantial reduction (five harmonics)",
-                 "not run" if ffpi_h is None else
-                 " ".join(f"{f} Hz {v:.1f} dB" for f, v in ffpi_h.items())))
-    for controller in ("ffpi", "fxlms"):
-        low = records.get(("rig-lowfreq-1hz", controller))
-        thesis = "saturates" if controller == "ffpi" else "no saturation"
-        rows.append((f"6 Hz + 1 Hz disturbance, {controller}: saturated fraction", thesis,
-                     "not run" if low is None else f"{low['saturated_fraction']:.3f}"))
-    for controller in ("lqg", "fxlms-online"):
-        mass = _tone_db(records, "rig-mass-change", controller)
-        design_point = _tone_db(records, sp1, controller)
-        rows.append((f"mass change 55 -> 85 kg, {controller} at 6 Hz (design point)",
-                     "(no thesis number)", f"{_fmt_db(mass, '6')} ({_fmt_db(design_point, '6')})"))
-    fitting = results["fitting"]["fits"]
-    joint = fitting.get("gan2015-vertical-joint")
-    rows.append(("vertical model mean GOF", "84.6 % (averaged per-function fits)",
-                 "-" if joint is None else f"{100 * joint['mean_gof']:.1f} % (joint fit)"))
-    table = pd.DataFrame(rows, columns=["result", "thesis", "this run"])
+    sp1, harmonics = "rig-single-6hz-sp1", "rig-harmonics-4-6-8-12"
+    rows = []
+
+    def add(result, thesis, criterion, ours, holds):
+        """``ours`` and ``holds`` are callables of the records, run only if those exist."""
+        try:
+            text, verdict = ours(), ("yes" if holds() else "NO")
+        except KeyError:
+            text, verdict = "not run", "not run"
+        rows.append((result, thesis, text, criterion, verdict))
+
+    def tone(scenario, controller, frequency, sensor=None):
+        record = records[(scenario, controller)]
+        return record["attenuation_db"][sensor or record["error_sensor"]][frequency]
+
+    def at_least(result, thesis, bound, scenario, controller, frequency, sensor=None):
+        add(result, thesis, f">= {bound:g} dB",
+            lambda: _fmt_db(tone(scenario, controller, frequency, sensor)),
+            lambda: tone(scenario, controller, frequency, sensor) >= bound)
+
+    at_least("6 Hz, seat pan, fxlms (off-line S_hat)", "about 30 dB", 30, sp1, "fxlms", "6")
+    at_least("6 Hz, seat pan, fxlms-online", "about 20 dB", 20, sp1, "fxlms-online", "6")
+    at_least("6 Hz, pelvis, fxlms", "more than 15 dB", 15, sp1, "fxlms", "6", "pelvis")
+    at_least("6 Hz, shoulder, fxlms", "more than 15 dB", 15, sp1, "fxlms", "6", "shoulder")
+    for f in ("4", "6", "8", "12"):
+        at_least(f"4/6/8/12 Hz: {f} Hz tone, fxlms", "over 20 dB", 20, harmonics, "fxlms", f)
+    for f, thesis, bound in (("4", "about 20 dB", 20), ("6", "about 20 dB", 20),
+                             ("8", "about 20 dB", 20), ("12", "about 5 dB", 5)):
+        at_least(f"4/6/8/12 Hz: {f} Hz tone, fxlms-online", thesis, bound, harmonics,
+                 "fxlms-online", f)
+
+    def settling():
+        return [seg["settling_s"] for seg in records[("rig-switching-sp1", "fxlms")]["segments"]]
+
+    add("switching 3/6/9 -> 4/8/12 -> 5/10/15 Hz: (re-)adaptation time per segment, fxlms",
+        "about 8 s", "every segment <= 8 s",
+        lambda: ", ".join("-" if t is None else f"{t:.1f} s" for t in settling()),
+        lambda: all(t is not None and t <= 8.0 for t in settling()))
+    add("FF+PI, single 6 Hz tone", "good cancellation, up to about 70 % reduction", "> 3 dB",
+        lambda: f"{100 * (1 - 10 ** (-tone(sp1, 'ffpi', '6') / 20)):.0f} % "
+                f"({tone(sp1, 'ffpi', '6'):.1f} dB)",
+        lambda: tone(sp1, "ffpi", "6") > 3.0)
+
+    def ffpi_tones():
+        return records[(harmonics, "ffpi")]["attenuation_db"]["seat_pan"]
+
+    add("FF+PI, multiple harmonics", "no substantial reduction (2-10 Hz, five harmonics)",
+        "at most one tone reduced by > 6 dB",
+        lambda: " ".join(f"{f} Hz {v:.1f} dB" for f, v in ffpi_tones().items()),
+        lambda: sum(v > 6.0 for v in ffpi_tones().values()) <= 1)
+
+    def saturated(controller):
+        return records[("rig-lowfreq-1hz", controller)]["saturated_fraction"]
+
+    for controller, thesis, criterion, holds in (
+            ("ffpi", "saturates", "saturated fraction > 1 %", lambda x: x > 0.01),
+            ("fxlms", "no saturation", "saturated fraction < 1 %", lambda x: x < 0.01)):
+        add(f"6 Hz + 0.09 g 1 Hz disturbance, {controller}", thesis, criterion,
+            lambda c=controller: f"saturated {saturated(c):.3f}",
+            lambda c=controller, h=holds: h(saturated(c)))
+    add("LQG: good at its design point, loses it when the occupant changes (55 -> 85 kg)",
+        "(issue 4's expectation; not in the thesis)", "loses > 6 dB at 6 Hz",
+        lambda: f"{_fmt_db(tone(sp1, 'lqg', '6'))} -> "
+                f"{_fmt_db(tone('rig-mass-change', 'lqg', '6'))}",
+        lambda: tone(sp1, "lqg", "6") - tone("rig-mass-change", "lqg", "6") > 6.0)
+    at_least("fxlms-online keeps its attenuation when the occupant changes (55 -> 85 kg)",
+             "(issue 4's expectation)", 15, "rig-mass-change", "fxlms-online", "6")
+    fits = results["fitting"]["fits"]
+    add("vertical 5-DOF model, mean GOF over the six curves", "84.6 % (averaged per-function fits)",
+        ">= 90 % (joint fit)",
+        lambda: f"{100 * fits['gan2015-vertical-joint']['mean_gof']:.1f} % (joint fit)",
+        lambda: fits["gan2015-vertical-joint"]["mean_gof"] >= 0.90)
+    return pd.DataFrame(rows, columns=["result", "thesis", "this run", "criterion", "appears"])
+
+
+def _headline_section(results: dict) -> Section:
     section = Section("The thesis's headline numbers beside ours")
     section.paragraphs.append(
         "Thesis values are from the rig with the 55 kg dummy (chapters 6 and 8); ours from the "
-        "rig twin in this run. Where a finding does not appear, the table shows it as measured.")
-    section.tables.append(("Headline results", table))
+        "rig twin in this run. 'appears' applies the stated criterion to this run's number: "
+        "where a finding does not appear, the table says NO; nothing is tuned to make it appear.")
+    section.tables.append(("Headline results", headline_findings(results)))
     return section
 
 

@@ -76,3 +76,18 @@ def test_report_is_self_contained_and_quotes_this_runs_numbers(quick_run):
     fxlms = next(r for r in bench
                  if (r["scenario"], r["controller"]) == ("rig-single-6hz-sp1", "fxlms"))
     assert f"{fxlms['attenuation_db']['seat_pan']['6']:.1f} dB" in html
+
+
+def test_headline_verdicts_follow_from_the_records(quick_run):
+    from activeseat.report import headline_findings
+
+    _, out = quick_run
+    summary = json.loads((out / "summary.json").read_text())
+    table = headline_findings(summary)
+    assert set(table["appears"]) <= {"yes", "NO", "not run"}
+    sp1 = table[table["result"] == "6 Hz, seat pan, fxlms (off-line S_hat)"].iloc[0]
+    record = next(r for r in summary["benchmark"]["records"]
+                  if (r["scenario"], r["controller"]) == ("rig-single-6hz-sp1", "fxlms"))
+    expected = "yes" if record["attenuation_db"]["seat_pan"]["6"] >= 30 else "NO"
+    assert sp1["appears"] == expected
+    assert "not run" in set(table["appears"]), "a quick run leaves scenarios out"
