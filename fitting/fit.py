@@ -142,6 +142,10 @@ class FitProblem:
             ca.DM([abs(float(np.mean(data.curves[k]))) * np.sqrt(nf - 2) for k in self.keys]),
         ]
         self._point_args = args
+        # the complex responses at x for the phase references (compiled: several times faster
+        # than the numpy model, and called twice per solve)
+        response_point = compiled(ca.Function("fit_response", [u, w], [response]))
+        self._response = response_point.map(nf)
         #: residual matrix, one row per curve, one column per frequency
         self.residual_matrix = point.map(nf)(*args)
         #: its Jacobian, one row per curve, [d r(f_1)/du, ..., d r(f_nf)/du] side by side
@@ -261,9 +265,14 @@ class FitProblem:
     def parameters(self, x: np.ndarray) -> dict[str, float]:
         return {name: float(np.exp(v)) for name, v in zip(self.names, x, strict=True)}
 
+    def _responses(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Complex STHT, DPMI, APM at ``x`` over the data's frequencies (the NLP's expressions)."""
+        parts = np.asarray(self._response(x, self._point_args[1]))
+        return {f: parts[2 * i] + 1j * parts[2 * i + 1] for i, f in enumerate(FUNCTIONS)}
+
     def reference_phases(self, x: np.ndarray) -> np.ndarray:
         """Aligned unwrapped model phases (deg) at ``x``, one row per phase key."""
-        response = frequency_response(self.spec, self.parameters(x), self.data.frequency_hz)
+        response = self._responses(x)
         rows = [
             aligned_phase_deg(response[k.split("_")[0]], self.data.curves[k])
             for k in self.phase_keys
@@ -302,7 +311,7 @@ class FitProblem:
         """True when the NLP's phases at ``x`` (relative to ``ref``) equal the aligned ones."""
         if not self.phase_keys:
             return True
-        response = frequency_response(self.spec, self.parameters(x), self.data.frequency_hz)
+        response = self._responses(x)
         for row, key in enumerate(self.phase_keys):
             h = response[key.split("_")[0]]
             nlp_phase = ref[row] + np.degrees(np.angle(h * np.exp(-1j * np.radians(ref[row]))))
