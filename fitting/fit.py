@@ -93,6 +93,8 @@ class FitProblem:
     small SX functions (straight-line code); ``map`` evaluates them over the frequencies inside
     a thin MX graph, so building and every evaluation stay cheap. The 360-degree phase
     references are NLP parameters ``p``, so one solver serves every start and re-solve.
+    The least-squares solver (the benchmark's) and the model responses used for the phase
+    references run as compiled C cached on disk (:mod:`fitting.compiled`).
     """
 
     def __init__(self, spec: ModelSpec, data: ResponseData, bounds: Mapping[str, Bound]):
@@ -241,8 +243,7 @@ class FitProblem:
         for name, (outputs, summed, with_jacobian) in point.items():
             function = compiled(ca.Function(f"fit_ls_{name}", point_inputs, outputs), with_jacobian)
             reduced = list(range(len(outputs))) if summed else []
-            mapped = function.map(f"{name}_map", "serial", nf, shared, reduced).call(args)
-            functions[name] = mapped
+            functions[name] = function.map(f"{name}_map", "serial", nf, shared, reduced).call(args)
         # J^T J as one dense product: the per-frequency J blocks side by side, curve-major
         jac_t = ca.reshape(functions.pop("jacobian")[0].T, self.u.numel(), -1)
         functions["gauss_newton"] = [ca.triu(ca.mtimes(jac_t, jac_t.T))]
