@@ -44,7 +44,9 @@ FBLMS (eq. 7.31-7.35, constrained, overlap-save with 50 % overlap, block length 
     i.e. a normalised LMS step mu_bar = mu0 / 2.
     The model output inside a block is computed sample by sample with that block's (fixed)
     weights, which is exactly the overlap-save output of the block but available without the
-    block delay; only the adaptation uses the FFTs.
+    block delay; only the adaptation uses the FFTs. ``fblms_push_deferred`` (same layout, same
+    numbers) skips the per-sample output: it keeps d(n) in the error slots and forms the whole
+    block's errors at the block end (for callers that need only the weights).
 """
 
 from __future__ import annotations
@@ -208,6 +210,80 @@ def fblms_push(state, params, x, d):
                 state[x0 + j] = state[x0 + n_taps + j]
     state[0] = pos
     return e
+
+
+@numba.njit(cache=True)
+def _block_errors(state, n_taps):
+    """e'(n) = d(n) - sum_k w_k x(n-k) for the L samples of the completed block.
+
+    Four outputs at a time, each summed over k = 0..L-1 in order from 0.0 (the order of
+    ``fblms_push``), in independent accumulators.
+    """
+    w0 = _HEADER
+    x0 = w0 + n_taps
+    e0 = x0 + 2 * n_taps
+    head = n_taps - n_taps % 4
+    for j in range(0, head, 4):
+        y0 = 0.0
+        y1 = 0.0
+        y2 = 0.0
+        y3 = 0.0
+        base = x0 + n_taps + j
+        for k in range(n_taps):
+            wk = state[w0 + k]
+            i = base - k
+            y0 += wk * state[i]
+            y1 += wk * state[i + 1]
+            y2 += wk * state[i + 2]
+            y3 += wk * state[i + 3]
+        state[e0 + j] -= y0
+        state[e0 + j + 1] -= y1
+        state[e0 + j + 2] -= y2
+        state[e0 + j + 3] -= y3
+    for j in range(head, n_taps):
+        y = 0.0
+        for k in range(n_taps):
+            y += state[w0 + k] * state[x0 + n_taps + j - k]
+        state[e0 + j] -= y
+    for j in range(n_taps):
+        if not abs(state[e0 + j]) < DIVERGED_LEVEL:
+            state[2] = 1.0
+    state[3] = state[e0 + n_taps - 1]
+
+
+@numba.njit(cache=True, inline="always")
+def fblms_push_deferred(state, params, x, d):
+    """Push one sample into the FBLMS identifier without a per-sample model output.
+
+    Same state, constants, weights and results as ``fblms_push``, for a caller that needs only
+    the weights (the on-line secondary path model): d is kept in the error slots of the block,
+    and when the block completes its L model outputs y(n) = sum_k w_k x(n-k) are formed at once
+    (the same sums in the same order as ``fblms_push``, so the same numbers, but as L
+    independent accumulations that vectorise), then e' = d - y and the usual update; the
+    diverged flag and the last e' are set at the block end.
+    """
+    n_taps = int(params[0])
+    pos = int(state[0])
+    state[_HEADER + 2 * n_taps + pos] = x
+    state[_HEADER + 3 * n_taps + pos] = d
+    pos += 1
+    if pos == n_taps:
+        pos = 0
+        _fblms_block_end(state, params)
+    state[0] = pos
+
+
+@numba.njit(cache=True)
+def _fblms_block_end(state, params):
+    n_taps = int(params[0])
+    if state[2] == 0.0:
+        _block_errors(state, n_taps)
+    if state[2] == 0.0:
+        _fblms_update(state, params)
+    else:
+        x0 = _HEADER + n_taps
+        for j in range(n_taps):
+            state[x0 + j] = state[x0 + n_taps + j]
 
 
 @numba.njit(cache=True)

@@ -298,8 +298,9 @@ def test_online_watchdog_restores_a_corrupted_s_hat_and_noise_is_reproducible():
     lo, hi = online.shat_range(ctrl.params)
     np.testing.assert_array_equal(ctrl.state[lo:hi].size, S_TAPS.size)
     ctrl.state[lo + 3] = math.nan
-    ctrl.step(0.0)
-    assert ctrl.watchdog_events == 1
+    # S_hat is checked when its FBLMS block completes: within one block (L samples)
+    during = [ctrl.step(0.0) for _ in range(S_TAPS.size)]
+    assert ctrl.watchdog_events == 1 and all(math.isfinite(u) for u in during)
     assert np.all(np.isfinite(ctrl.state[lo:hi]))
     ctrl.reset()
     again = [ctrl.step(0.0) for _ in range(300)]

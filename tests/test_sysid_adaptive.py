@@ -43,6 +43,18 @@ def test_push_loop_equals_whole_record_driver():
     np.testing.assert_array_equal(e_lms, e_one)
 
 
+def test_deferred_push_gives_the_same_weights_as_the_per_sample_push():
+    x, d, _ = _thesis_path(3_000, taps=32)
+    params = ad.fblms_new_params(32, 0.2, 0.8, 5.0)
+    a, b = ad.fblms_new_state(32), ad.fblms_new_state(32)
+    errors = ad.fblms_run(a, params, x, d)
+    for xi, di in zip(x, d, strict=True):
+        ad.fblms_push_deferred(b, params, xi, di)
+    np.testing.assert_array_equal(ad.fblms_taps(b, params), ad.fblms_taps(a, params))
+    n_done = x.size - x.size % 32
+    assert b[3] == errors[n_done - 1]
+
+
 def test_fblms_block_equals_block_lms_with_c_zero():
     # With white input and c = 0 the constrained FBLMS is block LMS with mu_i = mu0/P_x,i:
     # check one block update against the direct time-domain correlation.

@@ -23,6 +23,7 @@
 #define ST_F0 2
 #define ST_VERSION 3
 #define ST_PH 4
+#define RESYNC_SAMPLES 128.0
 /* FBLMS (sysid/adaptive.py) */
 #define FB_HEADER 4
 #define FB_DIVERGED_LEVEL 1e100
@@ -72,6 +73,41 @@ static double clip(const double *params, double u)
     return u;
 }
 
+/* design/controllers/fxlms.py: _refresh (response at f, step and rotation of sub-controller m) */
+static void refresh(double *state, const double *params, const double *taps, long t0, long m,
+                    double f, long rb, long ob)
+{
+    double fs = params[P_FS];
+    long n_taps = (long)params[NB_L];
+    long s0 = NB_CH + 3 * (long)params[NB_M], k;
+    double w = TWO_PI * f / fs;
+    double cw = cos(w), sw = sin(w), ck = 1.0, sk = 0.0;
+    double a = 0.0, b = 0.0, a0 = 0.0, b0 = 0.0, p_now, p_init, mu;
+    for (k = 0; k < n_taps; k++) {
+        double nc;
+        a += taps[t0 + k] * ck;
+        b -= taps[t0 + k] * sk;
+        a0 += params[s0 + k] * ck;
+        b0 -= params[s0 + k] * sk;
+        nc = ck * cw - sk * sw;
+        sk = sk * cw + ck * sw;
+        ck = nc;
+    }
+    state[rb] = a;
+    state[rb + 1] = b;
+    p_now = a * a + b * b;
+    p_init = a0 * a0 + b0 * b0;
+    mu = params[NB_CH + 3 * m + 1];
+    if (params[NB_NORM] != 0.0) {
+        mu = mu / ((p_now > p_init ? p_now : p_init) + params[NB_FLOOR]);
+    }
+    state[rb + 2] = mu;
+    state[rb + 3] = f;
+    state[ob + 2] = cw;
+    state[ob + 3] = sw;
+    state[ob + 4] = f / fs;
+}
+
 /* design/controllers/fxlms.py: narrowband_step; current S_hat = taps[t0 .. t0+L-1]. */
 static double narrowband_step(double *state, const double *params, const double *taps,
                               long t0, double version, double error, double frequency_hz,
@@ -79,72 +115,57 @@ static double narrowband_step(double *state, const double *params, const double 
 {
     double fs = params[P_FS];
     long m_count = (long)params[NB_M];
-    long n_taps = (long)params[NB_L];
     int harmonics = params[NB_MODE] != 0.0;
-    int normalised = params[NB_NORM] != 0.0;
-    double floor_ = params[NB_FLOOR];
-    long s0 = NB_CH + 3 * m_count;
     double f0, nyquist = 0.5 * fs, y = 0.0;
-    long w_base, r_base, m;
-    int stale;
+    long w_base, r_base, o_base, m;
+    int stale, resync;
     if (harmonics && frequency_hz > 0.0 && frequency_hz < INFINITY) {
         state[ST_F0] = frequency_hz;
     }
     f0 = state[ST_F0];
     w_base = ST_PH + m_count;
     r_base = ST_PH + 3 * m_count;
+    o_base = ST_PH + 7 * m_count;
     stale = version != state[ST_VERSION];
+    resync = fmod(state[S_COUNT], RESYNC_SAMPLES) == 0.0;
     for (m = 0; m < m_count; m++) {
         long pb = NB_CH + 3 * m;
         double f = harmonics ? params[pb] * f0 : params[pb];
-        int active = f > 0.0 && f < nyquist;
-        long rb = r_base + 4 * m, wi = w_base + 2 * m, k;
-        double phase, s, c, a, b, xs, xc;
-        if (!active) {
+        long rb = r_base + 4 * m, wi = w_base + 2 * m, ob = o_base + 5 * m;
+        double phase, s, c, a, b, w_s, w_c, cd, sd;
+        int fresh;
+        if (!(f > 0.0 && f < nyquist)) {
             continue;
         }
-        if (stale || f != state[rb + 3]) {
-            double w = TWO_PI * f / fs, a0 = 0.0, b0 = 0.0;
-            double cw = cos(w), sw = sin(w), ck = 1.0, sk = 0.0;
-            a = 0.0;
-            b = 0.0;
-            for (k = 0; k < n_taps; k++) {
-                double nc;
-                a += taps[t0 + k] * ck;
-                b -= taps[t0 + k] * sk;
-                a0 += params[s0 + k] * ck;
-                b0 -= params[s0 + k] * sk;
-                nc = ck * cw - sk * sw;
-                sk = sk * cw + ck * sw;
-                ck = nc;
-            }
-            state[rb] = a;
-            state[rb + 1] = b;
-            {
-                double p_now = a * a + b * b, p_init = a0 * a0 + b0 * b0;
-                state[rb + 2] = p_now > p_init ? p_now : p_init;
-            }
-            state[rb + 3] = f;
+        fresh = stale || f != state[rb + 3];
+        if (fresh) {
+            refresh(state, params, taps, t0, m, f, rb, ob);
         }
         phase = state[ST_PH + m];
-        s = sin(TWO_PI * phase);
-        c = cos(TWO_PI * phase);
+        if (fresh || resync) {
+            s = sin(TWO_PI * phase);
+            c = cos(TWO_PI * phase);
+        } else {
+            s = state[ob];
+            c = state[ob + 1];
+        }
         a = state[rb];
         b = state[rb + 1];
-        xs = a * s + b * c;
-        xc = a * c - b * s;
+        w_s = state[wi];
+        w_c = state[wi + 1];
         if (update) {
-            double mu = params[pb + 1], g, keep;
-            if (normalised) {
-                mu = mu / (state[rb + 2] + floor_);
-            }
-            g = mu * error;
-            keep = params[pb + 2];
-            state[wi] = keep * state[wi] - g * xs;
-            state[wi + 1] = keep * state[wi + 1] - g * xc;
+            double g = state[rb + 2] * error, keep = params[pb + 2];
+            w_s = keep * w_s - g * (a * s + b * c);
+            w_c = keep * w_c - g * (a * c - b * s);
+            state[wi] = w_s;
+            state[wi + 1] = w_c;
         }
-        y += state[wi] * s + state[wi + 1] * c;
-        phase += f / fs;
+        y += w_s * s + w_c * c;
+        cd = state[ob + 2];
+        sd = state[ob + 3];
+        state[ob] = s * cd + c * sd;
+        state[ob + 1] = c * cd - s * sd;
+        phase += state[ob + 4];
         if (phase >= 1.0) {
             phase -= 1.0;
         }
@@ -213,8 +234,21 @@ static void fft(double *re, double *im, long n, int sign)
     }
 }
 
-/* sysid/adaptive.py: _fblms_update (block completed). work: 4 * 2L doubles. */
-static void fblms_update(double *st, const double *fp, double *work)
+/* irfft input: Hermitian extension of bins 0 .. n/2, imaginary parts of bins 0 and n/2 ignored */
+static void hermitian(double *re, double *im, long n)
+{
+    long i, half = n / 2;
+    im[0] = 0.0;
+    im[half] = 0.0;
+    for (i = 1; i < half; i++) {
+        re[n - i] = re[i];
+        im[n - i] = -im[i];
+    }
+}
+
+/* sysid/adaptive.py: _fblms_adapt (block completed); work[0 .. 2n) holds FFT[x] (re, im),
+ * work[2n .. 4n) is scratch. work: 4 * 2L doubles. */
+static void fblms_adapt(double *st, const double *fp, double *work)
 {
     long n_taps = (long)fp[0], n = 2 * n_taps, i, j;
     double mu0 = fp[1], beta = fp[2], c = fp[3], eps = fp[4];
@@ -223,12 +257,9 @@ static void fblms_update(double *st, const double *fp, double *work)
     double *xr = work, *xi = work + n, *er = work + 2 * n, *ei = work + 3 * n;
     int first = st[1] == 0.0;
     for (i = 0; i < n; i++) {
-        xr[i] = st[x0 + i];
-        xi[i] = 0.0;
         er[i] = i < n_taps ? 0.0 : st[e0 + i - n_taps];
         ei[i] = 0.0;
     }
-    fft(xr, xi, n, -1);
     fft(er, ei, n, -1);
     for (i = 0; i <= n_taps; i++) {
         double px = xr[i] * xr[i] + xi[i] * xi[i];
@@ -249,13 +280,7 @@ static void fblms_update(double *st, const double *fp, double *work)
         er[i] = gr;
         ei[i] = gi;
     }
-    /* irfft: Hermitian extension, imaginary parts of bins 0 and L ignored */
-    ei[0] = 0.0;
-    ei[n_taps] = 0.0;
-    for (i = 1; i < n_taps; i++) {
-        er[n - i] = er[i];
-        ei[n - i] = -ei[i];
-    }
+    hermitian(er, ei, n);
     fft(er, ei, n, 1);
     for (j = 0; j < n_taps; j++) {
         st[w0 + j] += er[j] / (double)n;
@@ -264,36 +289,83 @@ static void fblms_update(double *st, const double *fp, double *work)
     st[1] += 1.0;
 }
 
-/* sysid/adaptive.py: fblms_push. */
-static double fblms_push(double *st, const double *fp, double x, double d, double *work)
+/* FFT of the block's 2L inputs into work[0 .. 2n) (re, im). */
+static void fblms_input_spectrum(const double *st, long n_taps, double *work)
 {
-    long n_taps = (long)fp[0], j;
-    long w0 = FB_HEADER, x0 = w0 + n_taps, e0 = x0 + 2 * n_taps;
-    long pos = (long)st[0], cur = x0 + n_taps + pos;
-    double y = 0.0, e;
-    st[cur] = x;
+    long n = 2 * n_taps, i, x0 = FB_HEADER + n_taps;
+    for (i = 0; i < n; i++) {
+        work[i] = st[x0 + i];
+        work[n + i] = 0.0;
+    }
+    fft(work, work + n, n, -1);
+}
+
+static void fblms_shift(double *st, long n_taps)
+{
+    long j, x0 = FB_HEADER + n_taps;
     for (j = 0; j < n_taps; j++) {
-        y += st[w0 + j] * st[cur - j];
+        st[x0 + j] = st[x0 + n_taps + j];
     }
-    e = d - y;
-    st[3] = e;
-    if (st[2] == 0.0 && !(fabs(e) < FB_DIVERGED_LEVEL)) {
-        st[2] = 1.0;
+}
+
+/* sysid/adaptive.py: _block_errors (four outputs at a time, each summed in order). */
+static void block_errors(double *st, long n_taps)
+{
+    long w0 = FB_HEADER, x0 = w0 + n_taps, e0 = x0 + 2 * n_taps;
+    long head = n_taps - n_taps % 4, j, k;
+    for (j = 0; j < head; j += 4) {
+        double y0 = 0.0, y1 = 0.0, y2 = 0.0, y3 = 0.0;
+        long base = x0 + n_taps + j;
+        for (k = 0; k < n_taps; k++) {
+            double wk = st[w0 + k];
+            long i = base - k;
+            y0 += wk * st[i];
+            y1 += wk * st[i + 1];
+            y2 += wk * st[i + 2];
+            y3 += wk * st[i + 3];
+        }
+        st[e0 + j] -= y0;
+        st[e0 + j + 1] -= y1;
+        st[e0 + j + 2] -= y2;
+        st[e0 + j + 3] -= y3;
     }
-    st[e0 + pos] = e;
+    for (j = head; j < n_taps; j++) {
+        double y = 0.0;
+        for (k = 0; k < n_taps; k++) {
+            y += st[w0 + k] * st[x0 + n_taps + j - k];
+        }
+        st[e0 + j] -= y;
+    }
+    for (j = 0; j < n_taps; j++) {
+        if (!(fabs(st[e0 + j]) < FB_DIVERGED_LEVEL)) {
+            st[2] = 1.0;
+        }
+    }
+    st[3] = st[e0 + n_taps - 1];
+}
+
+/* sysid/adaptive.py: fblms_push_deferred (the block's model outputs at its end). */
+static void fblms_push_deferred(double *st, const double *fp, double x, double d, double *work)
+{
+    long n_taps = (long)fp[0];
+    long w0 = FB_HEADER, x0 = w0 + n_taps, e0 = x0 + 2 * n_taps;
+    long pos = (long)st[0];
+    st[x0 + n_taps + pos] = x;
+    st[e0 + pos] = d;
     pos += 1;
     if (pos == n_taps) {
         pos = 0;
         if (st[2] == 0.0) {
-            fblms_update(st, fp, work);
+            block_errors(st, n_taps);
+        }
+        if (st[2] == 0.0) {
+            fblms_input_spectrum(st, n_taps, work);
+            fblms_adapt(st, fp, work);
         } else {
-            for (j = 0; j < n_taps; j++) {
-                st[x0 + j] = st[x0 + n_taps + j];
-            }
+            fblms_shift(st, n_taps);
         }
     }
     st[0] = (double)pos;
-    return e;
 }
 
 /* design/controllers/online.py: next_uniform (xorshift64*). */
@@ -316,7 +388,7 @@ static double online_step(double *state, const double *params, double error,
     long m_count = (long)params[NB_M], n_taps = (long)params[NB_L];
     long t_init = NB_CH + 3 * m_count;
     long x_off = t_init + n_taps;
-    long y_off = ST_PH + 7 * m_count;
+    long y_off = ST_PH + 12 * m_count;
     long lo = ST_PH + m_count, hi = ST_PH + 3 * m_count;
     long f_state = y_off + 4, taps0, k;
     int ok, bad;
@@ -329,7 +401,7 @@ static double online_step(double *state, const double *params, double error,
     v = params[x_off] * (2.0 * next_uniform(state, y_off) - 1.0);
     state[y_off + 2] = v;
     d = ok ? error : 0.0;
-    fblms_push(state + f_state, params + x_off + 4, v, d, work);
+    fblms_push_deferred(state + f_state, params + x_off + 4, v, d, work);
     taps0 = f_state + FB_HEADER;
     bad = state[f_state + 2] != 0.0;
     if (state[f_state + 1] != state[ST_VERSION]) {

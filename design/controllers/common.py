@@ -28,7 +28,7 @@ import numpy as np
 
 from fitting.errors import InputError
 
-LAYOUT_VERSION = 1
+LAYOUT_VERSION = 2
 KIND_CODES = {"fxlms": 1, "fxlms-online": 2, "fxlms-broadband": 3, "lqg": 4, "ffpi": 5}
 
 P_KIND, P_VERSION, P_FS, P_UMAX, P_EMAX, P_WMAX, P_SHRINK = 0, 1, 2, 3, 4, 5, 6

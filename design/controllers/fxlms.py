@@ -31,13 +31,19 @@ Kind-specific ``params`` (after the 8-slot header, M sub-controllers, L S_hat ta
 Kind-specific ``state`` (after the 2-slot header)
     [2] fundamental in use (Hz, NaN if none), [3] S_hat version the responses belong to (the
     FBLMS block count; 0 off-line), [4 : 4+M] phases phi_m (cycles, [0, 1)),
-    [4+M : 4+3M] weights w_m0, w_m1 interleaved, [4+3M + 4m : 4+3M + 4m + 4] a_m, b_m,
-    max(|S_hat(f_m)|^2, |S0(f_m)|^2) and the frequency they were computed for (NaN: not yet).
+    [4+M : 4+3M] weights w_m0, w_m1 interleaved, [4+3M + 4m : 4+3M + 4m + 4] a_m, b_m, the
+    step mu_m(n) (normalised or absolute) and the frequency they were computed for (NaN: not
+    yet), [4+7M + 5m : 4+7M + 5m + 5] the oscillator: sin and cos of the next sample's phase,
+    cos w_m, sin w_m and the phase increment f_m / fs.
 Per sample and sub-controller, in order: frequency, response refreshed if needed (sums over
 k = 0..L-1 of s_k cos(w k) and -s_k sin(w k), the unit phasor rotated by (cos w, sin w) from
-k to k + 1, so a refresh costs two trigonometric calls), references, filtered
-references, weight update (unless the watchdog tripped), output accumulated over m in order,
-phase advanced. The C runtime follows the same order.
+k to k + 1, so a refresh costs two trigonometric calls; the step and the rotation are stored
+with it), references, filtered references, weight update (unless the watchdog tripped),
+output accumulated over m in order, phase advanced. The references come from the rotation
+(s, c) <- (s cos w + c sin w, c cos w - s sin w), not from per-sample sin/cos; they are
+recomputed from the phase accumulator (sin, cos of 2 pi phi_m) after a refresh and whenever
+the sample count is a multiple of ``RESYNC_SAMPLES`` (128), which bounds the rotation's
+rounding drift to about 128 ulp. The C runtime follows the same order.
 """
 
 from __future__ import annotations
@@ -67,6 +73,7 @@ from fitting.errors import InputError
 NB_M, NB_L, NB_MODE, NB_NORM, NB_FLOOR, NB_F0 = 8, 9, 10, 11, 12, 13
 NB_CH = 14
 ST_F0, ST_VERSION, ST_PH = 2, 3, 4
+RESYNC_SAMPLES = 128.0
 
 
 def taps_offset(m_count: int) -> int:
@@ -81,7 +88,7 @@ def weights_range(m_count: int) -> tuple[int, int]:
 
 def state_length(m_count: int) -> int:
     """Length of the narrow-band part of the state."""
-    return ST_PH + 7 * m_count
+    return ST_PH + 12 * m_count
 
 
 @numba.njit(cache=True)
@@ -89,72 +96,94 @@ def narrowband_step(state, params, taps, t0, version, error, frequency_hz, updat
     """One narrow-band FXLMS sample; current S_hat = taps[t0 : t0 + L] with ``version``."""
     fs = params[P_FS]
     m_count = int(params[NB_M])
-    n_taps = int(params[NB_L])
     harmonics = params[NB_MODE] != 0.0
-    normalised = params[NB_NORM] != 0.0
-    floor = params[NB_FLOOR]
-    s0 = NB_CH + 3 * m_count
     if harmonics and frequency_hz > 0.0 and frequency_hz < math.inf:
         state[ST_F0] = frequency_hz
     f0 = state[ST_F0]
     nyquist = 0.5 * fs
     w_base = ST_PH + m_count
     r_base = ST_PH + 3 * m_count
+    o_base = ST_PH + 7 * m_count
     stale = version != state[ST_VERSION]
+    resync = state[S_COUNT] % RESYNC_SAMPLES == 0.0
     y = 0.0
     for m in range(m_count):
         pb = NB_CH + 3 * m
         f = params[pb] * f0 if harmonics else params[pb]
-        active = f > 0.0 and f < nyquist
+        if not (f > 0.0 and f < nyquist):
+            continue
         rb = r_base + 4 * m
         wi = w_base + 2 * m
-        if active:
-            if stale or f != state[rb + 3]:
-                w = TWO_PI * f / fs
-                cw = math.cos(w)
-                sw = math.sin(w)
-                ck = 1.0
-                sk = 0.0
-                a = 0.0
-                b = 0.0
-                a0 = 0.0
-                b0 = 0.0
-                for k in range(n_taps):
-                    a += taps[t0 + k] * ck
-                    b -= taps[t0 + k] * sk
-                    a0 += params[s0 + k] * ck
-                    b0 -= params[s0 + k] * sk
-                    nc = ck * cw - sk * sw
-                    sk = sk * cw + ck * sw
-                    ck = nc
-                state[rb] = a
-                state[rb + 1] = b
-                p_now = a * a + b * b
-                p_init = a0 * a0 + b0 * b0
-                state[rb + 2] = p_now if p_now > p_init else p_init
-                state[rb + 3] = f
-            phase = state[ST_PH + m]
+        ob = o_base + 5 * m
+        fresh = stale or f != state[rb + 3]
+        if fresh:
+            _refresh(state, params, taps, t0, m, f, rb, ob)
+        phase = state[ST_PH + m]
+        if fresh or resync:
             s = math.sin(TWO_PI * phase)
             c = math.cos(TWO_PI * phase)
-            a = state[rb]
-            b = state[rb + 1]
-            xs = a * s + b * c
-            xc = a * c - b * s
-            if update:
-                mu = params[pb + 1]
-                if normalised:
-                    mu = mu / (state[rb + 2] + floor)
-                g = mu * error
-                keep = params[pb + 2]
-                state[wi] = keep * state[wi] - g * xs
-                state[wi + 1] = keep * state[wi + 1] - g * xc
-            y += state[wi] * s + state[wi + 1] * c
-            phase += f / fs
-            if phase >= 1.0:
-                phase -= 1.0
-            state[ST_PH + m] = phase
+        else:
+            s = state[ob]
+            c = state[ob + 1]
+        a = state[rb]
+        b = state[rb + 1]
+        w_s = state[wi]
+        w_c = state[wi + 1]
+        if update:
+            g = state[rb + 2] * error
+            keep = params[pb + 2]
+            w_s = keep * w_s - g * (a * s + b * c)
+            w_c = keep * w_c - g * (a * c - b * s)
+            state[wi] = w_s
+            state[wi + 1] = w_c
+        y += w_s * s + w_c * c
+        cd = state[ob + 2]
+        sd = state[ob + 3]
+        state[ob] = s * cd + c * sd
+        state[ob + 1] = c * cd - s * sd
+        phase += state[ob + 4]
+        if phase >= 1.0:
+            phase -= 1.0
+        state[ST_PH + m] = phase
     state[ST_VERSION] = version
     return y
+
+
+@numba.njit(cache=True)
+def _refresh(state, params, taps, t0, m, f, rb, ob):
+    """Response of S_hat (and S0) at f, the step of sub-controller m and its rotation."""
+    fs = params[P_FS]
+    n_taps = int(params[NB_L])
+    s0 = NB_CH + 3 * int(params[NB_M])
+    w = TWO_PI * f / fs
+    cw = math.cos(w)
+    sw = math.sin(w)
+    ck = 1.0
+    sk = 0.0
+    a = 0.0
+    b = 0.0
+    a0 = 0.0
+    b0 = 0.0
+    for k in range(n_taps):
+        a += taps[t0 + k] * ck
+        b -= taps[t0 + k] * sk
+        a0 += params[s0 + k] * ck
+        b0 -= params[s0 + k] * sk
+        nc = ck * cw - sk * sw
+        sk = sk * cw + ck * sw
+        ck = nc
+    state[rb] = a
+    state[rb + 1] = b
+    p_now = a * a + b * b
+    p_init = a0 * a0 + b0 * b0
+    mu = params[NB_CH + 3 * m + 1]
+    if params[NB_NORM] != 0.0:
+        mu = mu / ((p_now if p_now > p_init else p_init) + params[NB_FLOOR])
+    state[rb + 2] = mu
+    state[rb + 3] = f
+    state[ob + 2] = cw
+    state[ob + 3] = sw
+    state[ob + 4] = f / fs
 
 
 @numba.njit(cache=True)
@@ -259,7 +288,7 @@ def narrowband_state(checked: dict) -> np.ndarray:
     m_count = checked["values"].size
     state = np.zeros(state_length(m_count))
     state[ST_F0] = checked["f0"]
-    state[ST_PH + 3 * m_count + 3 :: 4] = np.nan  # responses not computed yet
+    state[ST_PH + 3 * m_count + 3 : ST_PH + 7 * m_count : 4] = np.nan  # responses not computed yet
     return state
 
 

@@ -2,7 +2,7 @@
 
 Auxiliary white noise v(n), uniform on [-a, a] (variance a^2 / 3), is added to the FXLMS
 output; S_hat is identified while the controller cancels by the FBLMS kernel of
-``sysid.adaptive`` (``fblms_push(x = v(n), d = e(n))``, its flat state embedded in this
+``sysid.adaptive`` (``fblms_push_deferred(x = v(n), d = e(n))``, its flat state embedded in this
 controller's state), and the filtered references are formed through the current S_hat taps.
 The noise comes from a xorshift64* generator kept in the state, so the C runtime reproduces it
 bit for bit: s ^= s >> 12; s ^= s << 25; s ^= s >> 27; r = s * 0x2545F4914F6CDD1D (mod 2^64);
@@ -11,14 +11,14 @@ u = (r >> 11) 2^-53; v = a (2u - 1).
 ``params`` = the ``fxlms`` params (kind code 2; S_hat taps = the initial, off-line S_hat), then
 at X = 14 + 3M + L: [X] a (noise half-width), [X+1] seed high 32 bits, [X+2] seed low 32 bits,
 [X+3] reserved, [X+4 : X+9] the FBLMS params of ``sysid.adaptive`` (L, mu0, beta, c, eps).
-``state`` = the ``fxlms`` state, then at Y = 4 + 7M: [Y] generator high 32 bits,
+``state`` = the ``fxlms`` state, then at Y = 4 + 12M: [Y] generator high 32 bits,
 [Y+1] low 32 bits, [Y+2] last noise sample, [Y+3] reserved, [Y+4 : ...] the FBLMS state of
 ``sysid.adaptive`` (its weights, i.e. the current S_hat, at Y+8 : Y+8+L).
-Per sample: watchdog check of e, noise drawn, fblms_push(v, e) (e replaced by 0 if the watchdog
-tripped), S_hat checked after each completed block (non-finite taps or a diverged FBLMS
-restore the off-line S_hat: one event), the narrow-band step through the current S_hat (its
-version is the FBLMS block count, so the responses at the target frequencies are refreshed
-after each block), command = clip(y + v).
+Per sample: watchdog check of e, noise drawn, fblms_push_deferred(v, e) (e replaced by 0 if the
+watchdog tripped; the model errors are formed at the block end), S_hat checked after each completed
+block (non-finite taps or a diverged FBLMS restore the off-line S_hat: one event), the narrow-band
+step through the current S_hat (its version is the FBLMS block count, so the responses at the
+target frequencies are refreshed after each block), command = clip(y + v).
 """
 
 from __future__ import annotations
@@ -71,7 +71,7 @@ def online_kernel(state, params, error, reference, frequency_hz):
     n_taps = int(params[fxlms.NB_L])
     t_init = fxlms.NB_CH + 3 * m_count
     x_off = t_init + n_taps
-    y_off = fxlms.ST_PH + 7 * m_count
+    y_off = fxlms.ST_PH + 12 * m_count
     lo = fxlms.ST_PH + m_count
     hi = fxlms.ST_PH + 3 * m_count
     state[S_COUNT] += 1.0
@@ -82,7 +82,7 @@ def online_kernel(state, params, error, reference, frequency_hz):
     state[y_off + 2] = v
     f_state = y_off + 4
     d = error if ok else 0.0
-    adaptive.fblms_push(state[f_state:], params[x_off + 4 : x_off + 9], v, d)
+    adaptive.fblms_push_deferred(state[f_state:], params[x_off + 4 : x_off + 9], v, d)
     taps0 = f_state + FBLMS_HEADER
     bad = state[f_state + 2] != 0.0
     if state[f_state + 1] != state[fxlms.ST_VERSION]:  # a block completed: taps changed
