@@ -228,25 +228,31 @@ class FitProblem:
         jac = ca.mtimes(ca.diag(sqrt_weight), jacobian)
         value = 0.5 * ca.sumsqr(sqrt_weight * residual)
         point_inputs = [*inputs, sqrt_weight]
-        point = {  # name: outputs, summed over the frequencies?, with jac_<name>?
+        point = {  # name: outputs, with jac_<name>?
             # the jacobian: CasADi differentiates the NLP's objective once at setup
-            "value": ([value], True, True),
+            "value": ([value], True),
             # reverse mode: a few times the cost of the value, far less than J
-            "gradient": ([value, ca.gradient(value, inputs[0])], True, False),
-            "jacobian": ([jac], False, False),
+            "gradient": ([value, ca.gradient(value, inputs[0])], False),
+            "gauss_newton": ([ca.triu(ca.mtimes(jac.T, jac))], False),
         }
         nf = self.data.frequency_hz.size
         shared = [0, 4, 5]  # u, scale, weight: the same at every frequency
         args = [*self._point_args, ca.DM(weight)]
         p = ca.vec(self.ref)
         functions = {}
-        for name, (outputs, summed, with_jacobian) in point.items():
-            function = compiled(ca.Function(f"fit_ls_{name}", point_inputs, outputs), with_jacobian)
-            reduced = list(range(len(outputs))) if summed else []
-            functions[name] = function.map(f"{name}_map", "serial", nf, shared, reduced).call(args)
-        # J^T J as one dense product: the per-frequency J blocks side by side, curve-major
-        jac_t = ca.reshape(functions.pop("jacobian")[0].T, self.u.numel(), -1)
-        functions["gauss_newton"] = [ca.triu(ca.mtimes(jac_t, jac_t.T))]
+        for name, (outputs, with_jacobian) in point.items():
+            function = ca.Function(f"fit_ls_{name}", point_inputs, outputs)
+            fast = compiled(function, with_jacobian)
+            if fast is function and name == "gauss_newton":
+                # on the SX virtual machine one dense MX product of the J blocks (curve-major)
+                # is twice as fast as J^T J in SX (compiled, the SX sum is twice as fast)
+                blocks = ca.Function("fit_ls_jacobian", point_inputs, [jac])
+                blocks = blocks.map("jacobian_map", "serial", nf, shared, []).call(args)[0]
+                jac_t = ca.reshape(blocks.T, self.u.numel(), -1)
+                functions[name] = [ca.triu(ca.mtimes(jac_t, jac_t.T))]
+                continue
+            summed = list(range(len(outputs)))
+            functions[name] = fast.map(f"{name}_map", "serial", nf, shared, summed).call(args)
         return {
             name: ca.Function(f"fit_ls_{name}_x_p", [self.u, p], outputs)
             for name, outputs in functions.items()
