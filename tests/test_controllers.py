@@ -145,6 +145,18 @@ def test_watchdog_nan_error_and_divergence_are_counted_and_output_stays_limited(
     assert np.all(np.abs(wild.weights) <= 20.0)
 
 
+def test_anti_windup_bounds_the_weights_of_a_saturated_notch():
+    # the tone needs |u| ~ 0.8 but the actuator gives 0.2: without anti-windup the weights
+    # grow to the weight limit (2.0) and the watchdog resets them over and over (21 events)
+    ctrl = design_controller("fxlms", path(S_TAPS), frequencies_hz=[6.0], force_limit_n=0.2)
+    n = 20000
+    d = np.sin(2 * np.pi * 6 * np.arange(n) / FS)
+    _, u = closed_loop(ctrl, d, S_TAPS)
+    assert np.mean(np.abs(u) >= 0.999 * 0.2) > 0.5
+    assert ctrl.watchdog_events == 0
+    assert np.hypot(*ctrl.weights[:2]) < 0.8
+
+
 def test_watchdog_shrink_leaks_instead_of_resetting():
     ctrl = design_controller("fxlms", path(S_TAPS), frequencies_hz=[6.0], watchdog_shrink=0.5)
     lo, _ = ctrl.weights_range

@@ -24,6 +24,7 @@
 #define ST_VERSION 3
 #define ST_PH 4
 #define RESYNC_SAMPLES 128.0
+#define ANTI_WINDUP_GAIN 0.01
 /* FBLMS (sysid/adaptive.py) */
 #define FB_HEADER 4
 #define FB_DIVERGED_LEVEL 1e100
@@ -71,6 +72,19 @@ static double clip(const double *params, double u)
         return -limit;
     }
     return u;
+}
+
+/* design/controllers/fxlms.py: anti_windup (leak the weights while |u| > limit). */
+static void anti_windup(double *state, const double *params, long lo, long hi, double u)
+{
+    double limit = params[P_UMAX], size = fabs(u);
+    long i;
+    if (size > limit && size < INFINITY) {
+        double shrink = 1.0 - ANTI_WINDUP_GAIN * (size - limit) / size;
+        for (i = lo; i < hi; i++) {
+            state[i] *= shrink;
+        }
+    }
 }
 
 /* design/controllers/fxlms.py: _refresh (response at f, step and rotation of sub-controller m) */
@@ -193,6 +207,7 @@ static double fxlms_step(double *state, const double *params, double error,
         trip(state, params, lo, hi);
         return 0.0;
     }
+    anti_windup(state, params, lo, hi, y);
     return clip(params, y);
 }
 
@@ -427,6 +442,7 @@ static double online_step(double *state, const double *params, double error,
         trip(state, params, lo, hi);
         return clip(params, v);
     }
+    anti_windup(state, params, lo, hi, y + v);
     return clip(params, y + v);
 }
 

@@ -43,7 +43,10 @@ output accumulated over m in order, phase advanced. The references come from the
 (s, c) <- (s cos w + c sin w, c cos w - s sin w), not from per-sample sin/cos; they are
 recomputed from the phase accumulator (sin, cos of 2 pi phi_m) after a refresh and whenever
 the sample count is a multiple of ``RESYNC_SAMPLES`` (128), which bounds the rotation's
-rounding drift to about 128 ulp. The C runtime follows the same order.
+rounding drift to about 128 ulp. After the step, ``anti_windup``: while the command exceeds
+the actuator limit the weights leak in proportion to the excess (the weight update is not
+stopped, so the notch keeps tracking, but the weights cannot wind up past what the actuators
+deliver). The C runtime follows the same order.
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ from design.controllers import rules
 from design.controllers.common import (
     P_FS,
     P_HEADER,
+    P_UMAX,
     S_COUNT,
     S_HEADER,
     TWO_PI,
@@ -74,6 +78,7 @@ NB_M, NB_L, NB_MODE, NB_NORM, NB_FLOOR, NB_F0 = 8, 9, 10, 11, 12, 13
 NB_CH = 14
 ST_F0, ST_VERSION, ST_PH = 2, 3, 4
 RESYNC_SAMPLES = 128.0
+ANTI_WINDUP_GAIN = 0.01
 
 
 def taps_offset(m_count: int) -> int:
@@ -187,6 +192,22 @@ def _refresh(state, params, taps, t0, m, f, rb, ob):
 
 
 @numba.njit(cache=True)
+def anti_windup(state, params, lo, hi, u):
+    """Anti-windup: while the command u exceeds the command limit U, leak the weights.
+
+    state[lo:hi] *= 1 - ANTI_WINDUP_GAIN (|u| - U) / |u|, a leakage in proportion to the
+    relative excess (0.01 per sample at an excess of 100 %), so the weights stop growing once
+    the actuators saturate and shrink until the command fits; nothing changes while |u| <= U.
+    """
+    limit = params[P_UMAX]
+    size = abs(u)
+    if size > limit and size < math.inf:
+        shrink = 1.0 - ANTI_WINDUP_GAIN * (size - limit) / size
+        for i in range(lo, hi):
+            state[i] *= shrink
+
+
+@numba.njit(cache=True)
 def fxlms_kernel(state, params, error, reference, frequency_hz):
     """Narrow-band FXLMS kernel (contract signature); returns the limited command."""
     m_count = int(params[NB_M])
@@ -200,6 +221,7 @@ def fxlms_kernel(state, params, error, reference, frequency_hz):
     if weights_bad(state, params, lo, hi):
         trip(state, params, lo, hi)
         return 0.0
+    anti_windup(state, params, lo, hi, y)
     return clip(params, y)
 
 

@@ -18,7 +18,8 @@ Per sample: watchdog check of e, noise drawn, fblms_push_deferred(v, e) (e repla
 watchdog tripped; the model errors are formed at the block end), S_hat checked after each completed
 block (non-finite taps or a diverged FBLMS restore the off-line S_hat: one event), the narrow-band
 step through the current S_hat (its version is the FBLMS block count, so the responses at the
-target frequencies are refreshed after each block), command = clip(y + v).
+target frequencies are refreshed after each block), anti-windup of the narrow-band weights on
+y + v (``fxlms.anti_windup``), command = clip(y + v).
 """
 
 from __future__ import annotations
@@ -101,6 +102,7 @@ def online_kernel(state, params, error, reference, frequency_hz):
     if weights_bad(state, params, lo, hi):
         trip(state, params, lo, hi)
         return clip(params, v)
+    fxlms.anti_windup(state, params, lo, hi, y + v)
     return clip(params, y + v)
 
 
