@@ -100,7 +100,7 @@ def main() -> None:
           f"({evaluations} residual evaluations, Jacobians not counted)")
     print(
         f"speedup={scipy_s / casadi_s:.1f} speedup_cold={scipy_s / casadi_cold_s:.1f} "
-        f"objective_casadi={casadi_best:.6g} objective_scipy={scipy_best:.6g}"
+        f"objective_casadi={casadi_best:.12g} objective_scipy={scipy_best:.12g}"
     )
 
 

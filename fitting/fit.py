@@ -39,6 +39,8 @@ IPOPT_OPTIONS = {
     "ipopt.tol": 1e-9,
     "ipopt.acceptable_tol": 1e-6,
 }
+#: IPOPT tolerance of the least-squares form (the benchmark's objective).
+LEAST_SQUARES_TOL = 1e-11
 #: Margin (GOF fraction) by which a ``dominate`` fit must exceed each reference value.
 DOMINATE_MARGIN = 1e-5
 MAX_PHASE_ROUNDS = 6
@@ -198,6 +200,9 @@ class FitProblem:
             if least_squares:
                 if constrained:
                     raise ValueError("least-squares fits are unconstrained")
+                # converged to where a least-squares solver's own tolerances stop (scipy's
+                # trf at its defaults lands about 5e-10 lower than IPOPT at tol 1e-9)
+                options["ipopt.tol"] = LEAST_SQUARES_TOL
                 weight = np.zeros(len(self.keys))
                 weight[index] = np.sqrt(weights)
                 functions = self._least_squares_functions(weight)
