@@ -75,23 +75,29 @@ def lms_new_state(taps: int) -> np.ndarray:
     return np.zeros(_HEADER + 3 * int(taps))
 
 
-@numba.njit(cache=True, fastmath=False)
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
 def lms_push(state, params, x, d):
-    """Push one sample into the time-domain LMS identifier; return e' = d - s_hat * x."""
+    """Push one sample into the time-domain LMS identifier; return e' = d - s_hat * x.
+
+    The weights and the (reversed, doubled) input ring are taken as views so that LLVM
+    vectorises both loops; ``reassoc`` lets it reorder the dot product's sum (this kernel has
+    no C twin to match bit for bit).
+    """
     n_taps = int(params[0])
     mu = params[1]
     shrink = 1.0 - mu * params[2]
-    w0 = _HEADER
-    r0 = _HEADER + n_taps
+    weights = state[_HEADER : _HEADER + n_taps]
+    ring = state[_HEADER + n_taps : _HEADER + 3 * n_taps]
     p = int(state[0]) - 1
     if p < 0:
         p = n_taps - 1
     state[0] = p
-    state[r0 + p] = x
-    state[r0 + p + n_taps] = x
+    ring[p] = x
+    ring[p + n_taps] = x
+    recent = ring[p : p + n_taps]
     y = 0.0
     for j in range(n_taps):
-        y += state[w0 + j] * state[r0 + p + j]
+        y += weights[j] * recent[j]
     e = d - y
     state[1] += 1.0
     state[3] = e
@@ -103,10 +109,10 @@ def lms_push(state, params, x, d):
     g = mu * e
     if shrink != 1.0:
         for j in range(n_taps):
-            state[w0 + j] = shrink * state[w0 + j] + g * state[r0 + p + j]
+            weights[j] = shrink * weights[j] + g * recent[j]
     else:
         for j in range(n_taps):
-            state[w0 + j] += g * state[r0 + p + j]
+            weights[j] += g * recent[j]
     return e
 
 
