@@ -217,9 +217,9 @@ def _record(scenario, controller, seed, plant, exc, off, on, commands, counters,
         if not broadband and hi - start >= int(2 * fs):
             t, track = metrics.attenuation_track(off[start:hi, err], on[start:hi, err], fs,
                                                  seg.frequencies_hz)
-            final = metrics.attenuation_db(off[w0:hi, err], on[w0:hi, err], fs,
-                                           seg.frequencies_hz[0]) if len(seg.frequencies_hz) == 1 \
-                else float(np.median(track[t >= (w0 - start) / fs]))
+            # the final value by the same estimator as the track (the median of its steady
+            # window), so that a bias between estimators does not count as not settled
+            final = float(np.median(track[t >= (w0 - start) / fs]))
             settle = metrics.settling_time(t, track, final)
         segments.append({"start_s": lo / fs, "frequencies_hz": list(seg.frequencies_hz),
                          "attenuation_db": seg_att, "settling_s": settle})
