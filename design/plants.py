@@ -46,6 +46,7 @@ import numba
 import numpy as np
 import scipy.signal
 
+from design.noise import next_uniform
 from fitting.errors import InputError
 
 FS_HZ = 1000.0
@@ -165,23 +166,12 @@ def _gaussian_pair(pstate, i):
     """Two independent standard normals (Marsaglia's polar method) from the xorshift64* kept in
     pstate[i:i+2] (no sine or cosine: half the cost of Box-Muller)."""
     while True:
-        x = 2.0 * _next_uniform(pstate, i) - 1.0
-        y = 2.0 * _next_uniform(pstate, i) - 1.0
+        x = 2.0 * next_uniform(pstate, i) - 1.0
+        y = 2.0 * next_uniform(pstate, i) - 1.0
         s = x * x + y * y
         if 0.0 < s < 1.0:
             f = math.sqrt(-2.0 * math.log(s) / s)
             return x * f, y * f
-
-
-@numba.njit(cache=True)
-def _next_uniform(pstate, i):
-    s = (np.uint64(pstate[i]) << np.uint64(32)) | np.uint64(pstate[i + 1])
-    s ^= s >> np.uint64(12)
-    s ^= s << np.uint64(25)
-    s ^= s >> np.uint64(27)
-    pstate[i] = float(s >> np.uint64(32))
-    pstate[i + 1] = float(s & np.uint64(0xFFFFFFFF))
-    return float((s * np.uint64(0x2545F4914F6CDD1D)) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
 @numba.njit(cache=True, fastmath=_FASTMATH)

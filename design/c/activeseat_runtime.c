@@ -383,7 +383,7 @@ static void fblms_push_deferred(double *st, const double *fp, double x, double d
     st[0] = (double)pos;
 }
 
-/* design/controllers/online.py: next_uniform (xorshift64*). */
+/* design/noise.py: next_uniform (xorshift64*). */
 static double next_uniform(double *state, long i)
 {
     uint64_t s = ((uint64_t)state[i] << 32) | (uint64_t)state[i + 1];

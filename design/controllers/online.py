@@ -41,6 +41,7 @@ from design.controllers.common import (
     trip,
     weights_bad,
 )
+from design.noise import next_uniform
 from fitting.errors import InputError
 from sysid import adaptive
 
@@ -50,19 +51,6 @@ FBLMS_HEADER = 4  # sysid.adaptive: [0] pos, [1] blocks, [2] diverged, [3] last 
 def extra_params_offset(m_count: int, n_taps: int) -> int:
     """Index X of the on-line block in ``params``."""
     return fxlms.taps_offset(m_count) + n_taps
-
-
-@numba.njit(cache=True)
-def next_uniform(state, i):
-    """Advance the xorshift64* generator kept in state[i], state[i+1]; return u in [0, 1)."""
-    s = (np.uint64(state[i]) << np.uint64(32)) | np.uint64(state[i + 1])
-    s ^= s >> np.uint64(12)
-    s ^= s << np.uint64(25)
-    s ^= s >> np.uint64(27)
-    state[i] = float(s >> np.uint64(32))
-    state[i + 1] = float(s & np.uint64(0xFFFFFFFF))
-    r = s * np.uint64(0x2545F4914F6CDD1D)
-    return float(r >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
 @numba.njit(cache=True)

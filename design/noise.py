@@ -1,0 +1,24 @@
+"""The seeded noise generator of the plants and of the on-line controller's auxiliary noise.
+
+A xorshift64* generator whose 64-bit state is kept as two float64 words (high and low 32 bits)
+inside a flat state array, so that a kernel's run depends on its seed only, numba compiles it
+without a global generator, and the C runtime reproduces it bit for bit.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def next_uniform(state, i):
+    """Advance the xorshift64* generator kept in state[i], state[i+1]; return u in [0, 1)."""
+    s = (np.uint64(state[i]) << np.uint64(32)) | np.uint64(state[i + 1])
+    s ^= s >> np.uint64(12)
+    s ^= s << np.uint64(25)
+    s ^= s >> np.uint64(27)
+    state[i] = float(s >> np.uint64(32))
+    state[i + 1] = float(s & np.uint64(0xFFFFFFFF))
+    r = s * np.uint64(0x2545F4914F6CDD1D)
+    return float(r >> np.uint64(11)) * (1.0 / 9007199254740992.0)
