@@ -25,7 +25,7 @@ import scipy.io
 from design.controllers import SCHEMA_VERSION, Controller, plain
 from design.controllers.common import LAYOUT_VERSION
 from fitting.errors import InputError
-from fitting.files import atomic_write_bytes, atomic_write_json, atomic_write_text
+from fitting.files import atomic_write_bytes, atomic_write_json, atomic_write_text, read_json
 
 SCHEMA_PATH = Path(__file__).with_name("schema") / "controller.schema.json"
 FORMATS = ("c-header", "mat")
@@ -88,18 +88,7 @@ def validate_document(document, where: str = "controller") -> None:
 def load_controller(path: str | os.PathLike) -> Controller:
     """Read, validate and build the controller of a CONTROLLER.json; InputError if it fails."""
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{name}: file not found") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{name}: not UTF-8 text") from None
-    try:
-        document = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise InputError(
-            f"{name}: not valid JSON (truncated or corrupt?): {error.msg} at line {error.lineno}"
-        ) from None
+    document = read_json(path)
     validate_document(document, name)
     return Controller(document, name)
 

@@ -10,6 +10,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from fitting.errors import InputError
+
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically: a temporary file in the same folder, then rename.
@@ -62,6 +64,27 @@ def atomic_write_json(path: str | os.PathLike, payload: Any) -> Path:
     """Write ``payload`` as indented JSON atomically (numpy values converted, NaN refused)."""
     text = json.dumps(_json_ready(payload), indent=2, allow_nan=False)
     return atomic_write_text(path, text + "\n")
+
+
+def read_text(path: str | os.PathLike) -> str:
+    """Read a UTF-8 text file; a missing or unreadable file is a one-line InputError."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a folder, not a file") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not UTF-8 text") from None
+
+
+def read_json(path: str | os.PathLike) -> Any:
+    """Read a JSON file; a missing, truncated or corrupt file is a one-line InputError."""
+    try:
+        return json.loads(read_text(path))
+    except json.JSONDecodeError as error:
+        raise InputError(f"{path}: not valid JSON (truncated or corrupt?): {error.msg} at line "
+                         f"{error.lineno}") from None
 
 
 def sha256_of_file(path: str | os.PathLike) -> str:

@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from fitting.errors import InputError
+from fitting.files import read_json, read_text
 from fitting.shipped import datasets_dir
 
 BASES = ("seat", "backrest")
@@ -196,16 +197,10 @@ def read_parameter_values(path: str | os.PathLike, model: str | None = None) -> 
 
     A CSV with a ``model`` column (Table 3.6) keeps only the rows of ``model``.
     """
-    import json
 
     path = Path(path)
     if path.suffix.lower() == ".json":
-        try:
-            payload = json.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError as error:
-            raise InputError(f"{path}: file not found") from error
-        except (json.JSONDecodeError, UnicodeDecodeError) as error:
-            raise InputError(f"{path}: not valid JSON ({error})") from error
+        payload = read_json(path)
         if not isinstance(payload, dict) or not isinstance(payload.get("parameters"), dict):
             raise InputError(f"{path}: JSON has no 'parameters' mapping")
         items = payload["parameters"].items()
@@ -256,10 +251,8 @@ def load_model(name_or_path: str | os.PathLike) -> ModelSpec:
             f"unknown model {text!r} (library: {', '.join(LIBRARY)}; or give a .toml file)"
         )
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError as error:
-        raise InputError(f"{path}: file not found") from error
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raw = tomllib.loads(read_text(path))
+    except tomllib.TOMLDecodeError as error:
         raise InputError(f"{path}: not valid TOML ({error})") from error
     return _parse_model(raw, path)
 

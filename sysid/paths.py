@@ -11,7 +11,6 @@ sampled through a zero-order hold), ``delay_s``, ``fit_percent`` (held-out outpu
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass
@@ -20,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from fitting.errors import InputError
-from fitting.files import atomic_write_json, sha256_of_file
+from fitting.files import atomic_write_json, read_json, sha256_of_file
 
 KINDS = ("fir", "modal")
 MODE_KEYS = ("frequency_hz", "damping", "gain")
@@ -103,12 +102,7 @@ def save_path(
 def load_path(path: str | os.PathLike) -> PathModel:
     """Read and validate a PATH.json; any problem is an InputError naming the file."""
     name = str(path)
-    try:
-        payload = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{name}: file not found") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise InputError(f"{name}: not valid JSON ({error})") from None
+    payload = read_json(path)
     if not isinstance(payload, dict):
         raise InputError(f"{name}: expected a JSON object")
     for key in ("kind", "fs_hz", "input", "output", "taps"):

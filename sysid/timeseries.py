@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from fitting.errors import InputError
-from fitting.files import atomic_write_text
+from fitting.files import atomic_write_text, read_text
 
 UNIFORM_TOLERANCE = 1e-3
 
@@ -70,12 +70,7 @@ def _parse_units(line: str, path: str) -> dict[str, str]:
 def read_recording(path: str | os.PathLike) -> Recording:
     """Read a recording CSV (format in the module docstring); every problem is an InputError."""
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{name}: file not found") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{name}: not a text CSV file") from None
+    text = read_text(path)
     lines = text.splitlines()
     units: dict[str, str] = {}
     if lines and lines[0].lstrip().startswith("#"):
