@@ -26,7 +26,11 @@ class _OneLineParser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the parser with every sub-command registered."""
-    parser = _OneLineParser(prog="activeseat", description=__doc__.splitlines()[0])
+    parser = _OneLineParser(
+        prog="activeseat",
+        description="Active seat vibration control workbench: fit biodynamic models, identify "
+        "the seat's paths, design, benchmark and export adaptive controllers.",
+    )
     subparsers = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
     for module in (pipeline, cmd_fit, cmd_sysid, cmd_design, cmd_export):
         module.register(subparsers)
