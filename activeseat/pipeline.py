@@ -28,6 +28,7 @@ from design.export import export, write_controller
 from design.runtime import Runtime
 from design.scenarios import get_scenario
 from fitting.compare import THESIS_MODEL, compare_models, format_table, target_data
+from fitting.errors import InputError
 from fitting.files import atomic_write_bytes, atomic_write_json, sha256_of_file
 from fitting.fit import fit_model
 from fitting.models import load_model, thesis_parameters
@@ -256,6 +257,10 @@ def _summary(results: dict) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     """``activeseat run``: every stage in order, results under ``--out``."""
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise InputError(f"--out: {args.out} exists and is not a folder")
+    if args.seed < 0:
+        raise InputError(f"--seed: must be >= 0, got {args.seed}")
     results = run_all(args.out, quick=args.quick, seed=args.seed)
     for direction in ("vertical", "fore-and-aft"):
         print(results["fitting"]["tables"][direction])

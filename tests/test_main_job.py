@@ -91,3 +91,19 @@ def test_headline_verdicts_follow_from_the_records(quick_run):
     expected = "yes" if record["attenuation_db"]["seat_pan"]["6"] >= 30 else "NO"
     assert sp1["appears"] == expected
     assert "not run" in set(table["appears"]), "a quick run leaves scenarios out"
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["--out", "{file}"], "is not a folder"),
+    (["--seed", "-1"], "--seed"),
+])
+def test_run_refuses_bad_settings_before_working(tmp_path, capsys, arguments, message):
+    existing = tmp_path / "a-file"
+    existing.write_text("x")
+    arguments = [a.format(file=existing) for a in arguments]
+    if "--out" not in arguments:
+        arguments += ["--out", str(tmp_path / "out")]
+    assert main(["run", "--quick", *arguments]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]
