@@ -117,10 +117,14 @@ def lms_push(state, params, x, d):
 
 
 @numba.njit(cache=True)
-def lms_taps(state, params):
-    """Return a copy of the LMS weights (the FIR estimate s_hat, taps[0] multiplies x(n))."""
+def model_taps(state, params):
+    """Return a copy of the weights (the FIR estimate s_hat, taps[0] multiplies x(n)) of an
+    LMS or an FBLMS state: both keep them right after the header."""
     n_taps = int(params[0])
     return state[_HEADER : _HEADER + n_taps].copy()
+
+
+lms_taps = model_taps
 
 
 @numba.njit(cache=True)
@@ -292,11 +296,7 @@ def _fblms_block_end(state, params):
             state[x0 + j] = state[x0 + n_taps + j]
 
 
-@numba.njit(cache=True)
-def fblms_taps(state, params):
-    """Return a copy of the FBLMS time-domain weights (the FIR estimate s_hat)."""
-    n_taps = int(params[0])
-    return state[_HEADER : _HEADER + n_taps].copy()
+fblms_taps = model_taps
 
 
 @numba.njit(cache=True)
