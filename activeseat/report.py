@@ -65,7 +65,8 @@ def render_report(title: str, sections: list[Section]) -> str:
         parts.append(f"<h2>{html.escape(section.heading)}</h2>")
         parts.extend(f"<p>{html.escape(text)}</p>" for text in section.paragraphs)
         for caption, table in section.tables:
-            table_html = table.to_html(na_rep="-", float_format=lambda v: f"{v:.3g}")
+            table_html = table.to_html(na_rep="-", float_format=lambda v: f"{v:.3g}",
+                                       index=not isinstance(table.index, pd.RangeIndex))
             parts.append(table_html.replace(">", f"><caption>{html.escape(caption)}</caption>", 1))
         for caption, png in section.figures:
             encoded = base64.b64encode(png).decode("ascii")
@@ -279,7 +280,9 @@ def _headline_section(results: dict) -> Section:
     section.paragraphs.append(
         "Thesis values are from the rig with the 55 kg dummy (chapters 6 and 8); ours from the "
         "rig twin in this run. 'appears' applies the stated criterion to this run's number: "
-        "where a finding does not appear, the table says NO; nothing is tuned to make it appear.")
+        "where a finding does not appear, the table says NO; nothing is tuned to make it appear. "
+        "The twin's sensor noise and nonlinearity are milder than the rig's, so its deep "
+        "notches (60-75 dB) are an upper bound on what the rig would show, not a prediction.")
     section.tables.append(("Headline results", headline_findings(results)))
     return section
 
