@@ -35,7 +35,6 @@ State and parameter layouts are given by the ``RS_*`` / ``RP_*`` indices below.
 
 from __future__ import annotations
 
-import json
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -48,6 +47,8 @@ import scipy.signal
 
 from design.noise import next_uniform
 from fitting.errors import InputError
+from fitting.files import read_json
+from fitting.models import MechanicalSystem
 
 FS_HZ = 1000.0
 PLANT_NAMES = ("thesis-sim", "rig-twin")
@@ -367,22 +368,16 @@ def _mass_scaled(a: np.ndarray, n: int, scale: float) -> np.ndarray:
 # ---------------------------------------------------------------- Python side
 @dataclass(frozen=True)
 class Occupant:
-    """Linear occupant in the contract's form (a ``fitting.models.MechanicalSystem`` or the
-    dummy): matrices (n, n), seat couplings (n,), names, and the body used by each sensor."""
+    """A named linear occupant: the fitted biodynamic model's or the dummy's
+    :class:`fitting.models.MechanicalSystem` (matrices, seat couplings, body names)."""
 
     name: str
-    body_names: tuple[str, ...]
-    mass_kg: np.ndarray
-    damping_n_s_per_m: np.ndarray
-    stiffness_n_per_m: np.ndarray
-    seat_damping_n_s_per_m: np.ndarray
-    seat_stiffness_n_per_m: np.ndarray
-    head_index: int
+    system: MechanicalSystem
 
     @property
     def total_mass_kg(self) -> float:
         """Sum of the masses (the mass carried by the seat)."""
-        return float(np.sum(self.mass_kg))
+        return float(np.sum(self.system.mass_kg))
 
 
 @dataclass(frozen=True)
@@ -501,16 +496,9 @@ def dummy_occupant(config: dict | None = None) -> Occupant:
                 mat[i - 1, i] -= v
         return mat
 
-    return Occupant(
-        name="dummy",
-        body_names=tuple(dummy["body_names"]),
-        mass_kg=np.diag(m),
-        damping_n_s_per_m=chain(c),
-        stiffness_n_per_m=chain(k),
-        seat_damping_n_s_per_m=np.array([c[0], 0.0, 0.0]),
-        seat_stiffness_n_per_m=np.array([k[0], 0.0, 0.0]),
-        head_index=2,
-    )
+    return Occupant("dummy", _chain_system(tuple(dummy["body_names"]), np.diag(m), chain(c),
+                                           chain(k), np.array([c[0], 0.0, 0.0]),
+                                           np.array([k[0], 0.0, 0.0])))
 
 
 def model_occupant(parameters: dict | None = None, config: dict | None = None) -> Occupant:
@@ -522,24 +510,22 @@ def model_occupant(parameters: dict | None = None, config: dict | None = None) -
     spec = load_model(occ["model"])
     if parameters is None:
         fit_path = dataset_path(occ["fit"])
-        parameters = json.loads(fit_path.read_text(encoding="utf-8"))["parameters"]
-    system = mechanical_system(spec, parameters)
-    return Occupant(
-        name=occ["model"],
-        body_names=tuple(system.body_names),
-        mass_kg=np.asarray(system.mass_kg, dtype=float),
-        damping_n_s_per_m=np.asarray(system.damping_n_s_per_m, dtype=float),
-        stiffness_n_per_m=np.asarray(system.stiffness_n_per_m, dtype=float),
-        seat_damping_n_s_per_m=np.asarray(system.seat_damping_n_s_per_m, dtype=float),
-        seat_stiffness_n_per_m=np.asarray(system.seat_stiffness_n_per_m, dtype=float),
-        head_index=int(system.head_index),
-    )
+        parameters = read_json(fit_path)["parameters"]
+    return Occupant(occ["model"], mechanical_system(spec, parameters))
+
+
+def _chain_system(body_names, mass, damping, stiffness, seat_damping, seat_stiffness,
+                  head_index: int = 2) -> MechanicalSystem:
+    """A :class:`MechanicalSystem` from matrices, with the head output of ``head_index``."""
+    return MechanicalSystem(body_names, mass, damping, stiffness, seat_damping, seat_stiffness,
+                            head_index, np.eye(len(body_names))[head_index])
 
 
 def _body_index(occupant: Occupant, name: str) -> int:
-    if name not in occupant.body_names:
+    names = occupant.system.body_names
+    if name not in names:
         raise InputError(f"occupant {occupant.name}: has no body {name!r} for a sensor")
-    return occupant.body_names.index(name)
+    return names.index(name)
 
 
 def rig_twin(
@@ -579,8 +565,9 @@ def rig_twin(
     sus, act, meas = cfg["suspension"], cfg["actuator"], cfg["measurement"]
     ratio = float(sus["lever_ratio"])
     if occ is None:  # empty seat: one massless placeholder body decoupled from everything
-        occ = Occupant("empty", ("lower_torso", "upper_torso", "head"), np.eye(3),
-                       np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3), np.zeros(3), 2)
+        occ = Occupant("empty", _chain_system(("lower_torso", "upper_torso", "head"), np.eye(3),
+                                              np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3),
+                                              np.zeros(3)))
         scale0 = 1.0
         empty = True
     else:
@@ -590,7 +577,8 @@ def rig_twin(
         mass0 = default_mass if occupant_mass_kg is None else float(occupant_mass_kg)
         _check_mass(mass0)
         scale0 = mass0 / nominal
-    n = occ.mass_kg.shape[0]
+    body = occ.system
+    n = body.mass_kg.shape[0]
     scale1, start, ramp = scale0, 1e18, 1.0
     if mass_change is not None:
         if empty:
@@ -602,10 +590,10 @@ def rig_twin(
         scale1 = mass1 / occ.total_mass_kg
         start, ramp = start_s * fs_hz, ramp_s * fs_hz
     ones = np.ones(n)
-    c_rows = occ.damping_n_s_per_m @ ones
-    k_rows = occ.stiffness_n_per_m @ ones
-    if not (np.allclose(c_rows, occ.seat_damping_n_s_per_m, atol=1e-6 * (1 + np.abs(c_rows).max()))
-            and np.allclose(k_rows, occ.seat_stiffness_n_per_m,
+    c_rows = body.damping_n_s_per_m @ ones
+    k_rows = body.stiffness_n_per_m @ ones
+    if not (np.allclose(c_rows, body.seat_damping_n_s_per_m, atol=1e-6 * (1 + np.abs(c_rows).max()))
+            and np.allclose(k_rows, body.seat_stiffness_n_per_m,
                             atol=1e-6 * (1 + np.abs(k_rows).max()))):
         raise InputError(f"occupant {occ.name}: only seat (driving-point) couplings are supported")
     b, a = scipy.signal.butter(2, float(meas["antialias_cutoff_hz"]), fs=fs_hz)
@@ -635,15 +623,15 @@ def rig_twin(
         RP_DRIFT: float(damper_drift_per_s),
         RP_PELVIS: float(_body_index(occ, "lower_torso")),
         RP_SHOULDER: float(_body_index(occ, "upper_torso")),
-        RP_HEAD: float(occ.head_index),
+        RP_HEAD: float(body.head_index),
     }
     params = np.zeros(RP_ARRAYS)
     for key, value in head.items():
         params[key] = value
     params[RP_AAF:RP_AAF + 5] = [b[0], b[1], b[2], a[1], a[2]]
     a_c, b_c = rig_linear_system(
-        np.zeros((n, n)) if empty else occ.mass_kg, occ.damping_n_s_per_m,
-        occ.stiffness_n_per_m, occ.seat_damping_n_s_per_m, occ.seat_stiffness_n_per_m,
+        np.zeros((n, n)) if empty else body.mass_kg, body.damping_n_s_per_m,
+        body.stiffness_n_per_m, body.seat_damping_n_s_per_m, body.seat_stiffness_n_per_m,
         float(sus["seat_mass_kg"]), float(sus["spring_n_per_m"]) / ratio**2,
         head[RP_CV], head[RP_TAUACT],
     )
