@@ -17,19 +17,16 @@ A non-finite reference is a watchdog event (0 is pushed instead).
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
 from design.controllers import rules
 from design.controllers.common import (
-    S_COUNT,
     clip,
-    error_ok,
     finite_array,
     finite_number,
     header_params,
+    reference_inputs,
     trip,
     weights_bad,
 )
@@ -47,12 +44,7 @@ def broadband_kernel(state, params, error, reference, frequency_hz):
     nx = max(lw, ls)
     x_ring = ST_W + lw
     f_ring = x_ring + nx
-    state[S_COUNT] += 1.0
-    ok = error_ok(params, error)
-    x = reference
-    if not abs(x) < math.inf:
-        x = 0.0
-        ok = False
+    x, ok = reference_inputs(state, params, error, reference)
     if not ok:
         trip(state, params, ST_W, ST_W + lw)
     px = int(state[ST_PX]) + 1

@@ -60,6 +60,16 @@ def error_ok(params, error):
 
 
 @numba.njit(cache=True)
+def reference_inputs(state, params, error, reference):
+    """Count one sample of a kernel driven by the reference accelerometer; return the
+    reference (0 if it is not finite) and whether both it and the error are usable."""
+    state[S_COUNT] += 1.0
+    if abs(reference) < math.inf:
+        return reference, error_ok(params, error)
+    return 0.0, False
+
+
+@numba.njit(cache=True)
 def trip(state, params, lo, hi):
     """Count one watchdog event and shrink (or reset) state[lo:hi]; non-finite values -> 0."""
     state[S_EVENTS] += 1.0

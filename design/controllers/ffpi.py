@@ -31,11 +31,10 @@ import scipy.signal
 from design.controllers import rules
 from design.controllers.common import (
     P_UMAX,
-    S_COUNT,
     clip,
-    error_ok,
     finite_number,
     header_params,
+    reference_inputs,
     response_at,
     trip,
     weights_bad,
@@ -56,12 +55,7 @@ MAX_PHASE_RAD = math.radians(80.0)
 @numba.njit(cache=True)
 def ffpi_kernel(state, params, error, reference, frequency_hz):
     """Feedforward lead-lag + PI kernel (contract signature); returns the limited command."""
-    state[S_COUNT] += 1.0
-    ok = error_ok(params, error)
-    x = reference
-    if not abs(x) < math.inf:
-        x = 0.0
-        ok = False
+    x, ok = reference_inputs(state, params, error, reference)
     if not ok:
         trip(state, params, ST_XPREV, ST_INT + 1)
     y_ff = params[FF_TP] * state[ST_YFF] + params[FF_K] * (x - params[FF_TZ] * state[ST_XPREV])
