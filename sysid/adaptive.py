@@ -57,6 +57,7 @@ import numba
 import numpy as np
 
 from fitting.errors import InputError
+from sysid.timeseries import check_record
 
 LMS_NPARAMS = 3
 FBLMS_NPARAMS = 5
@@ -323,17 +324,8 @@ class AdaptiveResult:
     params: np.ndarray
 
 
-def _check_record(x: np.ndarray, d: np.ndarray, taps: int) -> tuple[np.ndarray, np.ndarray]:
-    x = np.ascontiguousarray(x, dtype=float)
-    d = np.ascontiguousarray(d, dtype=float)
-    if x.ndim != 1 or x.shape != d.shape:
-        raise InputError(f"input and output must be 1-D of equal length, got {x.shape}, {d.shape}")
-    if taps < 1:
-        raise InputError(f"--taps must be at least 1, got {taps}")
-    if x.size < 2 * taps:
-        raise InputError(f"record has {x.size} samples, fewer than 2 x taps ({2 * taps})")
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(d))):
-        raise InputError("input or output contains NaN or infinity")
+def _check_record(x, d, taps: int) -> tuple[np.ndarray, np.ndarray]:
+    x, d = check_record(x, d, taps)
     if not np.any(x):
         raise InputError("identification input is all zero")
     return x, d

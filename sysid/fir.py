@@ -19,6 +19,7 @@ import numpy as np
 from scipy import linalg, optimize
 
 from fitting.errors import InputError
+from sysid.timeseries import check_record
 
 
 def regressor(u: np.ndarray, taps: int) -> np.ndarray:
@@ -31,20 +32,6 @@ def fit_percent(y: np.ndarray, y_hat: np.ndarray) -> float:
     """Output fit, 100 (1 - ||y - y_hat|| / ||y - mean y||) in percent."""
     y = np.asarray(y, float)
     return float(100 * (1 - np.linalg.norm(y - y_hat) / np.linalg.norm(y - y.mean())))
-
-
-def _check(u, y, taps):
-    u = np.asarray(u, float).ravel()
-    y = np.asarray(y, float).ravel()
-    if u.size != y.size:
-        raise InputError(f"input and output lengths differ ({u.size} vs {y.size})")
-    if taps < 1:
-        raise InputError(f"--taps must be at least 1, got {taps}")
-    if u.size < 2 * taps:
-        raise InputError(f"record has {u.size} samples, fewer than 2 x taps ({2 * taps})")
-    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(y))):
-        raise InputError("input or output contains NaN or infinity")
-    return u, y
 
 
 def tc_kernel(taps: int, c: float, lam: float) -> np.ndarray:
@@ -95,7 +82,7 @@ def _neg_log_marginal(theta, gram_u, phi_y_u, yy, n):
 
 def fit_fir(u: np.ndarray, y: np.ndarray, taps: int, regularized: bool = False) -> FirResult:
     """Identify an FIR of ``taps`` taps from input ``u`` to output ``y`` (module docstring)."""
-    u, y = _check(u, y, taps)
+    u, y = check_record(u, y, taps)
     phi = regressor(u, taps)
     target = y[taps - 1 :]
     w_ls, *_ = np.linalg.lstsq(phi, target, rcond=None)

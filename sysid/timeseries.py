@@ -169,3 +169,19 @@ def write_recording(
     fmt = ["%.10g"] + [f"%.{digits}g"] * len(names)
     np.savetxt(buffer, table, delimiter=",", fmt=fmt)
     return atomic_write_text(path, buffer.getvalue())
+
+
+def check_record(u, y, taps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Input and output of an identification as contiguous float arrays; InputError if they
+    differ in length, hold NaN or infinity, or are shorter than twice ``taps``."""
+    u = np.ascontiguousarray(np.asarray(u, float).ravel())
+    y = np.ascontiguousarray(np.asarray(y, float).ravel())
+    if u.size != y.size:
+        raise InputError(f"input and output lengths differ ({u.size} vs {y.size})")
+    if taps < 1:
+        raise InputError(f"--taps must be at least 1, got {taps}")
+    if u.size < 2 * taps:
+        raise InputError(f"record has {u.size} samples, fewer than 2 x taps ({2 * taps})")
+    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(y))):
+        raise InputError("input or output contains NaN or infinity")
+    return u, y
