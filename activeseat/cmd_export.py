@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from design.controllers import KINDS, design_controller
-from design.export import FORMATS, export, load_controller, write_controller
+from design.controllers import KINDS
+from design.export import FORMATS, design_from_files, export, load_controller, write_controller
 from fitting.errors import InputError
-from fitting.files import sha256_of_file
 
 
 def _numbers(text: str | None, option: str) -> list[float] | None:
@@ -32,51 +30,18 @@ def _step_size(text: str | None):
         return text.strip()
 
 
-def _units(model) -> dict:
-    """Units of the path's input/output columns from its recording (if it can be read)."""
-    source = getattr(model, "data_path", "")
-    if not source or not Path(source).is_file():
-        return {}
-    from sysid.timeseries import read_recording
-
-    try:
-        units = read_recording(source).units
-    except InputError:
-        return {}
-    return {k: v for k, v in units.items() if v}
-
-
 def _design(args: argparse.Namespace) -> int:
-    from sysid.paths import load_path
-
     if args.frequencies is not None and args.harmonics is not None:
         raise InputError("--frequencies and --harmonics: give one of them, not both")
-    secondary = load_path(args.secondary)
-    primary = load_path(args.primary) if args.primary else None
-    inputs = [{"role": "secondary", "path": str(args.secondary),
-               "sha256": sha256_of_file(args.secondary)}]
-    if args.primary:
-        inputs.append({"role": "primary", "path": str(args.primary),
-                       "sha256": sha256_of_file(args.primary)})
-    recorded = _units(secondary)
-    units = {}
-    if recorded.get(secondary.input):
-        units["command"] = recorded[secondary.input]
-    if recorded.get(secondary.output):
-        units["error"] = recorded[secondary.output]
-    if primary is not None and _units(primary).get(primary.input):
-        units["reference"] = _units(primary)[primary.input]
-    controller = design_controller(
+    controller = design_from_files(
         args.controller,
-        secondary,
-        primary,
+        args.secondary,
+        args.primary,
         frequencies_hz=_numbers(args.frequencies, "--frequencies"),
         harmonics=_numbers(args.harmonics, "--harmonics"),
         step_size=_step_size(args.step_size),
         force_limit_n=args.limits_force_n,
         fundamental_hz=args.fundamental_hz,
-        units=units,
-        provenance={"inputs": inputs},
     )
     write_controller(args.out, controller)
     print(f"wrote {args.out} ({args.controller}, fs {controller.fs_hz:g} Hz)")

@@ -23,8 +23,7 @@ from tqdm import tqdm
 
 from activeseat.report import headline_findings, render_report, report_sections
 from design import benchmark
-from design.controllers import design_controller
-from design.export import export, write_controller
+from design.export import design_from_files, export, write_controller
 from design.runtime import Runtime
 from design.scenarios import get_scenario
 from fitting.compare import THESIS_MODEL, compare_models, format_table, target_data
@@ -150,21 +149,16 @@ def run_identification_stage(out_dir: str | Path, quick: bool = False, seed: int
 def run_design_stage(out_dir: str | Path, identification: dict, seed: int = 0) -> dict:
     """Design the shipped controllers on the identified files, export them, and run each
     exported CONTROLLER.json (``Runtime.load``) in closed loop against the rig twin."""
-    from sysid.paths import load_path
-
     t0 = time.perf_counter()
     out = Path(out_dir) / "controllers"
     paths = identification["paths"]
-    secondary, primary = load_path(paths["secondary"]), load_path(paths["primary"])
     scenario = get_scenario(IDENTIFICATION_SCENARIO)
     force_limit_n = benchmark.scenario_plant(scenario).description["force_limit_n"]
-    provenance = {"inputs": [{"role": role, "path": path, "sha256": sha256_of_file(path)}
-                             for role, path in paths.items()]}
     summary: dict = {"controllers": {}}
     for kind in SHIPPED_CONTROLLERS:
-        controller = design_controller(kind, secondary, primary,
+        controller = design_from_files(kind, paths["secondary"], paths["primary"],
                                        frequencies_hz=list(DESIGN_FREQUENCIES_HZ),
-                                       force_limit_n=float(force_limit_n), provenance=provenance)
+                                       force_limit_n=float(force_limit_n))
         files = {"json": write_controller(out / f"{kind}.json", controller)}
         files["c-header"] = export(controller, "c-header", out / f"{kind}.h")
         files["mat"] = export(controller, "mat", out / f"{kind}.mat")

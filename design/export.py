@@ -22,10 +22,16 @@ import jsonschema
 import numpy as np
 import scipy.io
 
-from design.controllers import SCHEMA_VERSION, Controller, plain
+from design.controllers import SCHEMA_VERSION, Controller, design_controller, plain
 from design.controllers.common import LAYOUT_VERSION
 from fitting.errors import InputError
-from fitting.files import atomic_write_bytes, atomic_write_json, atomic_write_text, read_json
+from fitting.files import (
+    atomic_write_bytes,
+    atomic_write_json,
+    atomic_write_text,
+    read_json,
+    sha256_of_file,
+)
 
 SCHEMA_PATH = Path(__file__).with_name("schema") / "controller.schema.json"
 FORMATS = ("c-header", "mat")
@@ -83,6 +89,48 @@ def validate_document(document, where: str = "controller") -> None:
         if len(message) > 160:
             message = message[:157] + "..."
         raise InputError(f"{where}: {_field(error.absolute_path)}: {message}")
+
+
+def design_from_files(kind: str, secondary_path, primary_path=None, **options) -> Controller:
+    """Design a ``kind`` controller from PATH.json files (``sysid.paths``).
+
+    The command, error and reference units come from the recordings the paths were identified
+    on (when they can be read), the provenance holds each file's path and sha256, and
+    ``options`` go to :func:`design.controllers.design_controller`.
+    """
+    from sysid.paths import load_path
+
+    secondary = load_path(secondary_path)
+    primary = load_path(primary_path) if primary_path else None
+    inputs = [{"role": "secondary", "path": str(secondary_path),
+               "sha256": sha256_of_file(secondary_path)}]
+    if primary_path:
+        inputs.append({"role": "primary", "path": str(primary_path),
+                       "sha256": sha256_of_file(primary_path)})
+    recorded = _recorded_units(secondary)
+    units = {}
+    if recorded.get(secondary.input):
+        units["command"] = recorded[secondary.input]
+    if recorded.get(secondary.output):
+        units["error"] = recorded[secondary.output]
+    if primary is not None and _recorded_units(primary).get(primary.input):
+        units["reference"] = _recorded_units(primary)[primary.input]
+    return design_controller(kind, secondary, primary, units=units,
+                             provenance={"inputs": inputs}, **options)
+
+
+def _recorded_units(model) -> dict:
+    """Units of a path's channels from its recording (empty if it cannot be read)."""
+    from sysid.timeseries import read_recording
+
+    source = getattr(model, "data_path", "")
+    if not source or not Path(source).is_file():
+        return {}
+    try:
+        units = read_recording(source).units
+    except InputError:
+        return {}
+    return {k: v for k, v in units.items() if v}
 
 
 def load_controller(path: str | os.PathLike) -> Controller:
