@@ -1,134 +1,82 @@
-"""Sub-commands of the design area: ``benchmark`` (controllers on the scenario suite),
-``calibrate`` (the rig-twin calibration report) and ``record`` (a plant's recording)."""
+"""Sub-commands ``design`` (PATH.json -> CONTROLLER.json) and ``export`` (-> C header, .mat)."""
 
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 
+from design.controllers import kinds
+from design.export import FORMATS, design_from_files, export, load_controller, write_controller
 from fitting.errors import InputError
-from fitting.files import atomic_write_json
+
+
+def _numbers(text: str | None, option: str) -> list[float] | None:
+    if text is None:
+        return None
+    values = []
+    for item in text.split(","):
+        try:
+            values.append(float(item))
+        except ValueError:
+            raise InputError(f"{option}: {item.strip()!r} is not a number") from None
+    return values
+
+
+def _step_size(text: str | None):
+    if text is None:
+        return None
+    try:
+        return _numbers(text, "--step-size")
+    except InputError:
+        return text.strip()
+
+
+def _design(args: argparse.Namespace) -> int:
+    if args.frequencies is not None and args.harmonics is not None:
+        raise InputError("--frequencies and --harmonics: give one of them, not both")
+    given = {
+        "frequencies_hz": _numbers(args.frequencies, "--frequencies"),
+        "harmonics": _numbers(args.harmonics, "--harmonics"),
+        "step_size": _step_size(args.step_size),
+        "fundamental_hz": args.fundamental_hz,
+    }
+    # only the options the user gave: a kind that has no such option says so by name
+    options = {k: v for k, v in given.items() if v is not None}
+    controller = design_from_files(args.controller, args.secondary, args.primary,
+                                   command_limit=args.command_limit, **options)
+    write_controller(args.out, controller)
+    print(f"wrote {args.out} ({args.controller}, fs {controller.fs_hz:g} Hz)")
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    controller = load_controller(args.controller_json)
+    export(controller, args.format, args.out)
+    print(f"wrote {args.out} ({args.format})")
+    return 0
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add this module's sub-commands to the ``activeseat`` parser."""
-    bench = subparsers.add_parser("benchmark", help="run controllers on the scenario suite")
-    bench.add_argument("--scenario", required=True, help="scenario name or 'all'")
-    bench.add_argument("--controller", required=True, help="controller name or 'all'")
-    bench.add_argument("--seed", type=int, default=0)
-    bench.add_argument("--out", help="BENCH.json to write")
-    bench.add_argument("--plots", help="folder for plots")
-    bench.set_defaults(handler=_benchmark)
-    cal = subparsers.add_parser("calibrate", help="rig-twin calibration report (chapter 5)")
-    cal.add_argument("--json", action="store_true", help="print the report as JSON")
-    cal.set_defaults(handler=_calibrate)
-    rec = subparsers.add_parser(
-        "record", help="simulate a plant and write a rig recording (sysid CSV format)")
-    rec.add_argument("--plant", default="rig-twin", help="rig-twin (default) or thesis-sim")
-    rec.add_argument("--occupant", default="model", choices=["model", "dummy", "empty"],
-                     help="rig-twin occupant: fitted 5-DOF model, 55 kg dummy, or empty seat")
-    rec.add_argument("--duration-s", type=float, default=20.0)
-    rec.add_argument("--command-rms", type=float, default=0.0,
-                     help="white noise on the actuator command (N for rig-twin)")
-    rec.add_argument("--base-rms", type=float, default=0.0,
-                     help="white base acceleration (m/s^2)")
-    rec.add_argument("--base", help="base acceleration from a recording CSV (e.g. of "
-                     "`activeseat excite`) instead of white noise")
-    rec.add_argument("--base-channel", default="base_accel", help="channel of --base")
-    rec.add_argument("--seed", type=int, default=0)
-    rec.add_argument("--out", required=True, help="recording CSV to write")
-    rec.set_defaults(handler=_record)
-
-
-def _benchmark(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from design import benchmark
-    from design.scenarios import get_scenario
-
-    scenarios = benchmark.suite_names() if args.scenario == "all" else (args.scenario,)
-    controllers = benchmark.CONTROLLERS if args.controller == "all" else (args.controller,)
-    for s in scenarios:
-        get_scenario(s)
-    for c in controllers:
-        benchmark.check_controller(c)
-    if args.seed < 0:
-        raise InputError(f"--seed: must be >= 0, got {args.seed}")
-    records = []
-    with tqdm(total=len(scenarios) * len(controllers), file=sys.stderr) as bar:
-        for s in scenarios:
-            for c in controllers:
-                bar.set_description(f"{s} {c}")
-                data = benchmark.simulate_run(s, c, args.seed)
-                records.append(data.record)
-                if args.plots:
-                    benchmark.write_plots(data, args.plots)
-                bar.update(1)
-    print(benchmark.format_table(records))
-    if args.out:
-        atomic_write_json(args.out, {"format": "activeseat-benchmark", "runs": records})
-    return 0
-
-
-def _calibrate(args: argparse.Namespace) -> int:
-    from design.plants import calibration_report
-
-    report = calibration_report()
-    if args.json:
-        print(json.dumps(report, indent=2))
-        return 0
-    print("rig-twin calibration (stepped sine 1-25 Hz, 0.5 Hz steps)")
-    print("empty seat, base level -> resonance, peak transmissibility:")
-    for lv in report["empty_seat"]:
-        print(f"  {lv['base_g']:5.2f} g  {lv['resonance_hz']:5.1f} Hz  "
-              f"{lv['peak_transmissibility']:5.2f}")
-    print(f"empty seat at 0.1 g: {report['empty_resonance_hz']:.1f} Hz, "
-          f"peak {report['empty_peak_transmissibility']:.2f} "
-          f"(thesis: 10-14 Hz, > 2) -> {'ok' if report['empty_ok'] else 'NOT MET'}")
-    first = report["dummy_first_resonance_transmissibility_hz"]
-    print(f"with the dummy: first resonance {first:.1f}"
-          f" Hz (base 0.1 g), {report['dummy_first_resonance_force_hz']:.1f} Hz (actuator force)"
-          f" (thesis: below 10 Hz) -> {'ok' if report['dummy_ok'] else 'NOT MET'}")
-    return 0
-
-
-def _record(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from design.plants import build_plant
-
-    if not args.out.lower().endswith(".csv"):
-        raise InputError(f"--out: {args.out!r} must be a .csv file")
-    for option, value in (("--command-rms", args.command_rms), ("--base-rms", args.base_rms)):
-        if not (np.isfinite(value) and value >= 0):
-            raise InputError(f"{option}: must be a finite number >= 0, got {value}")
-    if args.seed < 0:
-        raise InputError(f"--seed: must be >= 0, got {args.seed}")
-    options = {}
-    if args.plant == "rig-twin":
-        options["occupant"] = None if args.occupant == "empty" else args.occupant
-    elif args.occupant != "model":
-        raise InputError(f"--occupant: {args.plant} has no occupant")
-    plant = build_plant(args.plant, **options)
-    rng = np.random.default_rng(args.seed)
-    if args.base:
-        from sysid.timeseries import read_recording
-
-        recording = read_recording(args.base)
-        if recording.fs_hz != plant.fs_hz:
-            raise InputError(f"{args.base}: sampled at {recording.fs_hz:g} Hz, the plant runs "
-                             f"at {plant.fs_hz:g} Hz")
-        base = recording.channel(args.base_channel)
-        if args.base_rms:
-            raise InputError("--base-rms: give either --base or --base-rms, not both")
-    else:
-        if not args.duration_s > 0:
-            raise InputError(f"--duration-s: must be > 0, got {args.duration_s}")
-        n = round(args.duration_s * plant.fs_hz)
-        base = args.base_rms * rng.standard_normal(n)
-    command = args.command_rms * rng.standard_normal(base.size)
-    plant.write_recording(args.out, base, command, seed=args.seed)
-    print(f"recorded {base.size} samples of {plant.name} ({', '.join(plant.sensor_names)}) "
-          f"-> {args.out}")
-    return 0
+    """Add ``design`` and ``export`` to the ``activeseat`` parser."""
+    p = subparsers.add_parser("design", help="design a controller from identified path files")
+    p.add_argument("--secondary", required=True, help="S PATH.json (command -> error sensor)")
+    p.add_argument("--primary", help="P PATH.json (base accelerometer -> error sensor; needed "
+                   "by ffpi and a broadband lqg; default: none)")
+    p.add_argument("--controller", required=True, choices=kinds(), help="controller kind")
+    p.add_argument("--frequencies", help="target frequencies in Hz, e.g. 4,6,8,12")
+    p.add_argument("--harmonics", help="harmonic numbers of a measured fundamental, e.g. 1,2,3 "
+                   "(fxlms, fxlms-online)")
+    p.add_argument("--fundamental-hz", type=float,
+                   help="nominal fundamental in Hz for --harmonics (default: none)")
+    p.add_argument("--step-size", help="step size(s), e.g. 1e-3 or 1e-3,5e-4, or a thesis "
+                   "table name such as table-8.1-offline (default: the documented rule)")
+    p.add_argument("--command-limit", type=float, default=1116.0,
+                   help="command limit in the unit of S's input (default 1116: one actuator's "
+                   "peak force in N, thesis Table 5.1)")
+    p.add_argument("--out", required=True, help="CONTROLLER.json to write")
+    p.set_defaults(handler=_design)
+    e = subparsers.add_parser("export", help="export a CONTROLLER.json as a C header or .mat")
+    e.add_argument("controller_json", help="CONTROLLER.json")
+    e.add_argument("--format", required=True, choices=FORMATS,
+                   help="c-header (C99, for the seat's processor) or mat (MATLAB)")
+    e.add_argument("--out", required=True, help="file to write")
+    e.set_defaults(handler=_export)

@@ -23,6 +23,8 @@ from tqdm import tqdm
 
 from activeseat.report import headline_findings, render_report, report_sections
 from design import benchmark
+from design.benchmark.identification import IDENT_DURATION_S
+from design.benchmark.plots import write_plots
 from design.export import design_from_files, export, write_controller
 from design.runtime import Runtime
 from design.scenarios import get_scenario
@@ -109,21 +111,21 @@ PLOTTED_RUNS = (
 def run_identification_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
     """Record white-noise identification data on the rig twin and identify S and P from it.
 
-    S: white actuator force (``design.benchmark.IDENT_FORCE_RMS``) with the base at rest; P:
-    white base acceleration with no command; both to the seat-pan accelerometer of
-    ``IDENTIFICATION_SCENARIO``, FIR of that scenario's length (128 taps, as secondary path 1
-    on the rig). The recordings are written in the sysid CSV format and read back, so this is
-    the path a user's own recordings take.
+    S: white actuator force (the plant's ``identification_command_rms``) with the base at
+    rest; P: white base acceleration (``identification_base_rms``) with no command; both to
+    the seat-pan accelerometer of ``IDENTIFICATION_SCENARIO``, FIR of that scenario's length
+    (128 taps, as secondary path 1 on the rig). The recordings are written in the sysid CSV
+    format and read back, so this is the path a user's own recordings take.
     """
     t0 = time.perf_counter()
     out = Path(out_dir) / "identification"
     scenario = get_scenario(IDENTIFICATION_SCENARIO)
     plant = benchmark.scenario_plant(scenario)
-    n = round((0.5 if quick else 1.0) * benchmark.IDENT_DURATION_S * plant.fs_hz)
+    n = round((0.5 if quick else 1.0) * IDENT_DURATION_S * plant.fs_hz)
     rng = np.random.default_rng(seed)
     zeros = np.zeros(n)
-    force = benchmark.IDENT_FORCE_RMS[plant.name] * rng.standard_normal(n)
-    base = benchmark.IDENT_BASE_RMS[plant.name] * rng.standard_normal(n)
+    force = plant.identification_command_rms * rng.standard_normal(n)
+    base = plant.identification_base_rms * rng.standard_normal(n)
     recordings = {
         "secondary": plant.write_recording(out / "secondary_recording.csv", zeros, force, seed),
         "primary": plant.write_recording(out / "primary_recording.csv", base, zeros, seed + 1),
@@ -153,12 +155,12 @@ def run_design_stage(out_dir: str | Path, identification: dict, seed: int = 0) -
     out = Path(out_dir) / "controllers"
     paths = identification["paths"]
     scenario = get_scenario(IDENTIFICATION_SCENARIO)
-    force_limit_n = benchmark.scenario_plant(scenario).description["force_limit_n"]
+    command_limit = benchmark.scenario_plant(scenario).command_limit
     summary: dict = {"controllers": {}}
     for kind in SHIPPED_CONTROLLERS:
         controller = design_from_files(kind, paths["secondary"], paths["primary"],
                                        frequencies_hz=list(DESIGN_FREQUENCIES_HZ),
-                                       force_limit_n=float(force_limit_n))
+                                       command_limit=float(command_limit))
         files = {"json": write_controller(out / f"{kind}.json", controller)}
         files["c-header"] = export(controller, "c-header", out / f"{kind}.h")
         files["mat"] = export(controller, "mat", out / f"{kind}.mat")
@@ -180,7 +182,7 @@ def run_benchmark_stage(out_dir: str | Path, quick: bool = False, seed: int = 0)
     t0 = time.perf_counter()
     out = Path(out_dir) / "benchmark"
     scenarios = QUICK_SCENARIOS if quick else benchmark.suite_names()
-    controllers = SHIPPED_CONTROLLERS if quick else benchmark.CONTROLLERS
+    controllers = SHIPPED_CONTROLLERS if quick else benchmark.controller_names()
     pairs = [(s, c) for s in scenarios for c in controllers]
     records, plots = [], {}
     with tqdm(pairs, desc="benchmark", unit="run", leave=False) as bar:
@@ -190,7 +192,7 @@ def run_benchmark_stage(out_dir: str | Path, quick: bool = False, seed: int = 0)
             records.append(data.record)
             if (scenario, controller) in PLOTTED_RUNS:
                 plots[f"{scenario} {controller}"] = [
-                    str(p) for p in benchmark.write_plots(data, out / "plots")]
+                    str(p) for p in write_plots(data, out / "plots")]
     atomic_write_json(out / "BENCH.json", records)
     return {"records": records, "plots": plots, "path": str(out / "BENCH.json"),
             "table": benchmark.format_table(records),

@@ -145,7 +145,7 @@ def _design_section(design: dict) -> Section:
         record = entry["closed_loop"]
         row = {f"{sensor} 6 Hz dB": values.get("6")
                for sensor, values in record["attenuation_db"].items()}
-        row.update(force_peak_n=record["force_peak_n"],
+        row.update(command_peak=record["command_peak"],
                    saturated_fraction=record["saturated_fraction"],
                    watchdog_events=record["watchdog_events"],
                    files=", ".join(entry["files"].values()))
@@ -171,7 +171,7 @@ def _benchmark_section(bench: dict) -> Section:
             "attenuation dB": " ".join(f"{f}:{v:.1f}" for f, v in att.items()) or "-",
             "settling s": r["settling_s"],
             "Wk rms before": r["wk_rms_before"][sensor], "Wk rms after": r["wk_rms_after"][sensor],
-            "force peak N": r["force_peak_n"], "saturated": r["saturated_fraction"],
+            "force peak N": r["command_peak"], "saturated": r["saturated_fraction"],
             "watchdog": r["watchdog_events"],
         })
     section.tables.append(("Benchmark records (BENCH.json)", pd.DataFrame(rows)))

@@ -31,14 +31,13 @@ def main() -> None:
     ref = exc.base_m_s2.copy()
     args = (exc.base_m_s2, exc.fundamental_hz, ref, err, 0)
     ctrl.reset()
-    run_closed_loop(ctrl.kernel, ctrl.state, ctrl.params, plant.kernel, plant.new_state(),
-                    plant.params, *(a[:1000] if isinstance(a, np.ndarray) else a for a in args))
+    run_closed_loop(ctrl, plant, plant.new_state(),
+                    *(a[:1000] if isinstance(a, np.ndarray) else a for a in args))
     best = np.inf
     for _ in range(REPEATS):
         ctrl.reset()
         t0 = time.perf_counter()
-        run_closed_loop(ctrl.kernel, ctrl.state, ctrl.params, plant.kernel, plant.new_state(),
-                        plant.params, *args)
+        run_closed_loop(ctrl, plant, plant.new_state(), *args)
         best = min(best, time.perf_counter() - t0)
     duration = exc.base_m_s2.size / plant.fs_hz
     n_py = 5000
@@ -46,10 +45,8 @@ def main() -> None:
     for _ in range(2):
         ctrl.reset()
         t0 = time.perf_counter()
-        run_closed_loop_python(ctrl.kernel, ctrl.state, ctrl.params, plant.kernel,
-                               plant.new_state(), plant.params,
-                               *(a[:n_py] if isinstance(a, np.ndarray) else a for a in args),
-                               n_sensors=len(plant.sensor_names))
+        run_closed_loop_python(ctrl, plant, plant.new_state(),
+                               *(a[:n_py] if isinstance(a, np.ndarray) else a for a in args))
         py_best = min(py_best, time.perf_counter() - t0)
     py_s = py_best * exc.base_m_s2.size / n_py
     print(f"compiled: {duration:.0f} s simulated in {best:.3f} s")

@@ -22,7 +22,13 @@ import jsonschema
 import numpy as np
 import scipy.io
 
-from design.controllers import SCHEMA_VERSION, Controller, design_controller, plain
+from design.controllers import (
+    CONTROLLER_KINDS,
+    SCHEMA_VERSION,
+    Controller,
+    design_controller,
+    plain,
+)
 from design.controllers.common import LAYOUT_VERSION
 from fitting.errors import InputError
 from fitting.files import (
@@ -38,8 +44,20 @@ FORMATS = ("c-header", "mat")
 
 
 def schema() -> dict:
-    """The JSON Schema of CONTROLLER.json."""
-    return json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+    """The JSON Schema of CONTROLLER.json for the registered controller kinds.
+
+    The shipped file (``SCHEMA_PATH``) holds the common part and the built-in kinds; the
+    ``controller`` enum and the per-kind coefficient blocks are rebuilt from the registry, so
+    a kind registered elsewhere is validated by its own ``coefficients_schema``.
+    """
+    document = json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+    document["properties"]["controller"]["enum"] = list(CONTROLLER_KINDS)
+    document["allOf"] = [
+        {"if": {"properties": {"controller": {"const": kind.name}}},
+         "then": {"properties": {"coefficients": kind.coefficients_schema}}}
+        for kind in CONTROLLER_KINDS.values()
+    ]
+    return document
 
 
 def _field(path) -> str:

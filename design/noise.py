@@ -7,11 +7,12 @@ without a global generator, and the C runtime reproduces it bit for bit.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from sysid.kernel_cache import cached_kernel
 
-@numba.njit(cache=True)
+
+@cached_kernel()
 def next_uniform(state, i):
     """Advance the xorshift64* generator kept in state[i], state[i+1]; return u in [0, 1)."""
     s = (np.uint64(state[i]) << np.uint64(32)) | np.uint64(state[i + 1])

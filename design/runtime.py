@@ -6,7 +6,8 @@ reference: the base accelerometer where the controller uses one; frequency_hz: a
 fundamental where the controller tracks one), ``rt.reset()``, ``rt.config`` and
 ``rt.watchdog_events`` (since the last reset). The command is in the unit of the S
 identification input. ``Runtime`` wraps the same :class:`design.controllers.Controller` and the
-same numba kernel that the benchmark's compiled closed loop calls.
+same numba kernel that the benchmark's compiled closed loop calls (for a kind registered outside
+this package, its own kernel through an uncached loop).
 """
 
 from __future__ import annotations
@@ -19,12 +20,19 @@ import numpy as np
 from design.controllers import Controller
 from design.controllers.kernel import controller_kernel
 from design.export import load_controller
+from sysid.kernel_cache import cached_kernel
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def _run(state, params, error, reference, frequency_hz, out):
     for n in range(error.size):
         out[n] = controller_kernel(state, params, error[n], reference[n], frequency_hz[n])
+
+
+@numba.njit
+def _run_generic(kernel, state, params, error, reference, frequency_hz, out):
+    for n in range(error.size):
+        out[n] = kernel(state, params, error[n], reference[n], frequency_hz[n])
 
 
 class Runtime:
@@ -69,5 +77,9 @@ class Runtime:
         r = nan if reference is None else np.ascontiguousarray(reference, dtype=float)
         f = nan if frequency_hz is None else np.ascontiguousarray(frequency_hz, dtype=float)
         out = np.empty(e.size)
-        _run(self.controller.state, self.controller.params, e, r, f, out)
+        c = self.controller
+        if c.kernel is controller_kernel:
+            _run(c.state, c.params, e, r, f, out)
+        else:
+            _run_generic(c.kernel, c.state, c.params, e, r, f, out)
         return out

@@ -34,9 +34,9 @@ import pandas as pd
 from fitting.errors import InputError
 from fitting.files import read_json, read_text
 from fitting.shipped import datasets_dir
+from fitting.units import GRAVITY_M_S2
 
 BASES = ("seat", "backrest")
-GRAVITY_M_S2 = 9.81
 #: Library model names (each a TOML file in ``datasets/models/``).
 LIBRARY = (
     "gan2015-vertical",

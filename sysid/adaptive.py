@@ -53,10 +53,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from fitting.errors import InputError
+from sysid.kernel_cache import cached_kernel
 from sysid.timeseries import check_record
 
 LMS_NPARAMS = 3
@@ -76,7 +76,7 @@ def lms_new_state(taps: int) -> np.ndarray:
     return np.zeros(_HEADER + 3 * int(taps))
 
 
-@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+@cached_kernel(fastmath={"reassoc", "contract"})
 def lms_push(state, params, x, d):
     """Push one sample into the time-domain LMS identifier; return e' = d - s_hat * x.
 
@@ -117,7 +117,7 @@ def lms_push(state, params, x, d):
     return e
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def model_taps(state, params):
     """Return a copy of the weights (the FIR estimate s_hat, taps[0] multiplies x(n)) of an
     LMS or an FBLMS state: both keep them right after the header."""
@@ -128,7 +128,7 @@ def model_taps(state, params):
 lms_taps = model_taps
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def lms_run(state, params, x, d):
     """Push whole arrays through ``lms_push``; return the modelling errors e'."""
     out = np.empty(x.size)
@@ -151,7 +151,7 @@ def fblms_new_state(taps: int) -> np.ndarray:
     return np.zeros(_HEADER + 4 * n_taps + 2 * (n_taps + 1))
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def _fblms_update(state, params):
     n_taps = int(params[0])
     mu0 = params[1]
@@ -190,7 +190,7 @@ def _fblms_update(state, params):
     state[1] += 1.0
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def fblms_push(state, params, x, d):
     """Push one sample into the FBLMS identifier; return e' = d - s_hat * x.
 
@@ -223,7 +223,7 @@ def fblms_push(state, params, x, d):
     return e
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def _block_errors(state, n_taps):
     """e'(n) = d(n) - sum_k w_k x(n-k) for the L samples of the completed block.
 
@@ -262,7 +262,7 @@ def _block_errors(state, n_taps):
     state[3] = state[e0 + n_taps - 1]
 
 
-@numba.njit(cache=True, inline="always")
+@cached_kernel(inline="always")
 def fblms_push_deferred(state, params, x, d):
     """Push one sample into the FBLMS identifier without a per-sample model output.
 
@@ -284,7 +284,7 @@ def fblms_push_deferred(state, params, x, d):
     state[0] = pos
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def _fblms_block_end(state, params):
     n_taps = int(params[0])
     if state[2] == 0.0:
@@ -300,7 +300,7 @@ def _fblms_block_end(state, params):
 fblms_taps = model_taps
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def fblms_run(state, params, x, d):
     """Push whole arrays through ``fblms_push``; return the modelling errors e'."""
     out = np.empty(x.size)

@@ -8,7 +8,8 @@
 
 Sine steps are faded in and out with a raised-cosine taper (``FADE_S`` or 10 % of a step) so
 that the table's velocity is continuous; accelerations are the exact second derivatives of the
-displacement. Peak acceleration of a sine per eq. 4.1: A/1000 (2 pi f)^2 / 9.81 (g, A in mm).
+displacement. Peak acceleration of a sine per eq. 4.1: A/1000 (2 pi f)^2 / g (in g, A in mm;
+g = 9.80665 m/s^2, ``fitting.units``).
 A request whose amplitude exceeds the stroke limit or whose peak acceleration exceeds the
 acceleration limit is refused (InputError naming the setting).
 """
@@ -20,8 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fitting.errors import InputError
+from fitting.units import GRAVITY_M_S2
 
-G_M_S2 = 9.81
 FADE_S = 0.5
 DEFAULT_MAX_STROKE_MM = 10.0
 DEFAULT_MAX_ACCEL_G = 10.0
@@ -37,7 +38,7 @@ def default_frequencies_hz(f_min: float = 1.0, f_max: float = 20.0) -> np.ndarra
 
 def peak_acceleration_g(amplitude_mm: float, frequency_hz: float) -> float:
     """Eq. 4.1: peak acceleration (g) of a sine of displacement amplitude (mm) and frequency."""
-    return amplitude_mm / 1000.0 * (2 * np.pi * frequency_hz) ** 2 / G_M_S2
+    return amplitude_mm / 1000.0 * (2 * np.pi * frequency_hz) ** 2 / GRAVITY_M_S2
 
 
 @dataclass(frozen=True)
@@ -208,7 +209,7 @@ def excitation_c(
     scale = peak_mm / 1000.0 / np.max(np.abs(x))
     x *= scale
     a *= scale
-    peak = float(np.max(np.abs(a)) / G_M_S2)
+    peak = float(np.max(np.abs(a)) / GRAVITY_M_S2)
     if peak > max_accel_g:
         raise InputError(
             f"random {peak_mm:g} mm peak up to {f_high_hz:g} Hz reaches {peak:.2f} g, over the"

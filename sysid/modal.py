@@ -26,12 +26,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
-import numba
 import numpy as np
 from scipy import signal
 
 from fitting.errors import InputError
 from sysid.fir import fit_percent
+from sysid.kernel_cache import cached_kernel
 from sysid.spectra import frf_estimates
 
 DAMPING_BOUNDS = (0.005, 0.95)
@@ -97,7 +97,7 @@ def taps_needed(frequency_hz, damping, delay_s, fs_hz, decay: float = 1e-5) -> i
     return int(min(MAX_TAPS, np.ceil((delay_s - np.log(decay) / slowest) * fs_hz) + 2))
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def _gram(u, y, taps):
     """R = Phi^T Phi and b = Phi^T y for rows n = taps-1 .. N-1 of the FIR regressor."""
     n = u.size

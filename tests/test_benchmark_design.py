@@ -14,7 +14,7 @@ def test_same_seed_same_record():
     assert a == b
     assert a["attenuation_db"]["error"]["6"] >= 40.0
     for key in ("scenario", "controller", "seed", "wk_rms_before", "wk_rms_after", "vdv_before",
-                "vdv_after", "settling_s", "force_peak_n", "saturated_fraction",
+                "vdv_after", "settling_s", "command_peak", "saturated_fraction",
                 "watchdog_events"):
         assert key in a
 

@@ -1,10 +1,13 @@
 """Controllers of the active seat: narrow-band, on-line and broadband FXLMS, LQG and FF+PI.
 
-``design_controller(kind, secondary, primary=None, ...)`` designs a controller from identified
-paths (``sysid.paths.PathModel`` or any object with ``taps``, ``fs_hz``, ``input``, ``output``)
-by the documented default rules, and returns a :class:`Controller` whose ``kernel`` (numba)
-runs one sample: ``kernel(state, params, error, reference, frequency_hz) -> command``.
-Layouts of ``params`` and ``state`` are in ``common`` (header) and in each kind's module.
+Each kind is one module that registers a :class:`~design.controllers.registry.ControllerKind`
+(``fxlms``, ``online``, ``broadband``, ``lqg``, ``ffpi``; see CONTRIBUTING.md to add one).
+``design_controller(kind, secondary, primary=None, options=None, **option_values)`` designs a
+controller from identified paths (``sysid.paths.PathModel`` or any object with ``taps``,
+``fs_hz``, ``input``, ``output``) by the kind's default rules and returns a
+:class:`Controller` whose ``kernel`` (numba) runs one sample:
+``kernel(state, params, error, reference, frequency_hz) -> command``. Layouts of ``params``
+and ``state`` are in ``common`` (header) and in each kind's module.
 """
 
 from __future__ import annotations
@@ -14,15 +17,31 @@ from importlib import metadata as _metadata
 
 import numpy as np
 
-from design.controllers import broadband, ffpi, fxlms, lqg, online, rules
-from design.controllers.controller import KINDS, Controller, plain
+from design.controllers import broadband, ffpi, fxlms, lqg, online  # registers the kinds
+from design.controllers.common import finite_number
+from design.controllers.controller import Controller, plain
 from design.controllers.kernel import controller_kernel
+from design.controllers.registry import (
+    CONTROLLER_KINDS,
+    ControllerKind,
+    DesignOptions,
+    controller_kind,
+    make_options,
+    options_document,
+    register_controller,
+)
 from fitting.errors import InputError
 
-__all__ = ["KINDS", "SCHEMA_VERSION", "Controller", "controller_kernel", "design_controller"]
+__all__ = ["CONTROLLER_KINDS", "SCHEMA_VERSION", "Controller", "ControllerKind",
+           "DesignOptions", "broadband", "controller_kernel", "design_controller", "ffpi",
+           "fxlms", "kinds", "lqg", "make_options", "online", "register_controller"]
 
 SCHEMA_VERSION = 1
-DEFAULT_ERROR_LIMIT = 100.0
+
+
+def kinds() -> tuple[str, ...]:
+    """Names of the registered controller kinds, in registration order."""
+    return tuple(CONTROLLER_KINDS)
 
 
 def tool_version() -> str:
@@ -33,90 +52,45 @@ def tool_version() -> str:
         return "unknown"
 
 
-def design_controller(
-    kind: str,
-    secondary,
-    primary=None,
-    frequencies_hz=None,
-    harmonics=None,
-    step_size=None,
-    force_limit_n: float = 1116.0,
-    *,
-    fundamental_hz: float | None = None,
-    time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S,
-    leakage: float = 1e-6,
-    error_limit: float = DEFAULT_ERROR_LIMIT,
-    weight_limit: float | None = None,
-    watchdog_shrink: float = 0.0,
-    aux_noise_error_rms: float = 0.02,
-    noise_seed: int = 1,
-    online_overrides: dict | None = None,
-    filter_taps: int = 128,
-    reference_rms: float = 1.0,
-    lqg_rho: float = lqg.DEFAULT_RHO,
-    ffpi_settings: str = "rule",
-    units: dict | None = None,
-    provenance: dict | None = None,
-) -> Controller:
+def design_controller(kind: str, secondary, primary=None, options=None, *,
+                      units: dict | None = None, provenance: dict | None = None,
+                      **option_values) -> Controller:
     """Design a controller of ``kind`` on the identified ``secondary`` (and ``primary``) path.
 
-    ``frequencies_hz`` fixed target frequencies, or ``harmonics`` of a measured fundamental
-    (``frequency_hz`` at run time; ``fundamental_hz`` a nominal one used for checks and until a
-    measurement arrives). ``step_size`` None for the default rule (``rules``), a number or one
-    per frequency (absolute steps, checked against eq. 7.21) or a thesis table name.
-    ``force_limit_n`` the command limit (in the command unit). ``units`` may give
-    ``command``, ``error`` and ``reference`` units. Raises InputError on bad input.
+    Parameters
+    ----------
+    kind : a registered controller kind (:func:`kinds`).
+    secondary, primary : identified paths (S: command -> error sensor, P: base -> error).
+    options : the kind's options dataclass; or give its fields as keywords
+        (``frequencies_hz=[6.0]``, ``command_limit=2232.0``, ...).
+    units : ``command``, ``error`` and ``reference`` units for CONTROLLER.json.
+    provenance : extra provenance fields (e.g. ``inputs``: the files designed from).
+
+    Returns
+    -------
+    Controller, whose document holds the options in ``design.options``. Raises InputError on
+    bad input (unknown option, frequency above Nyquist, no gain at a target, ...).
     """
-    if kind not in KINDS:
-        raise InputError(f"controller: unknown controller {kind!r} (one of {', '.join(KINDS)})")
+    spec = controller_kind(kind)
+    if options is None:
+        options = make_options(spec, option_values, "options")
+    elif option_values:
+        raise InputError("options: give an options object or option keywords, not both")
+    elif not isinstance(options, spec.options):
+        raise InputError(f"options: {kind} takes {spec.options.__name__}, "
+                         f"got {type(options).__name__}")
     taps = np.asarray(getattr(secondary, "taps", []), dtype=float).ravel()
     if taps.size == 0:
         raise InputError("secondary: the path has no taps")
     fs = float(secondary.fs_hz)
     if primary is not None and float(primary.fs_hz) != fs:
         raise InputError(f"primary: fs_hz {primary.fs_hz} differs from the secondary's {fs}")
-    if not force_limit_n > 0:
-        raise InputError(f"limits_force_n: must be > 0, got {force_limit_n}")
-    if kind in ("fxlms", "fxlms-online"):
-        coefficients, notes = fxlms.design_narrowband(
-            secondary, frequencies_hz, harmonics, step_size,
-            fundamental_hz=fundamental_hz, time_constant_s=time_constant_s, leakage=leakage,
-        )
-        if kind == "fxlms-online":
-            block = online.default_online_block(taps, aux_noise_error_rms, noise_seed)
-            block.update(online_overrides or {})
-            coefficients["online"] = block
-        default_wmax = 10.0 * force_limit_n
-    elif kind == "fxlms-broadband":
-        if frequencies_hz is not None or harmonics is not None:
-            raise InputError("frequencies_hz: fxlms-broadband takes no target frequencies")
-        coefficients, notes = broadband.design_broadband(
-            secondary, step_size, filter_taps=filter_taps, reference_rms=reference_rms,
-            leakage=leakage,
-        )
-        default_wmax = 10.0 * force_limit_n / reference_rms
-    elif kind == "lqg":
-        if harmonics is not None:
-            raise InputError("harmonics: lqg needs fixed --frequencies")
-        if step_size is not None:
-            raise InputError("step_size: lqg has no step size")
-        coefficients, notes = lqg.design_lqg(
-            secondary, primary, frequencies_hz, time_constant_s=time_constant_s, rho=lqg_rho,
-            reference_rms=reference_rms,
-        )
-        default_wmax = 1e3 * (error_limit + force_limit_n)
-    else:
-        if harmonics is not None or step_size is not None:
-            raise InputError("ffpi: takes --frequencies only (no harmonics, no step size)")
-        coefficients, notes = ffpi.design_ffpi(
-            secondary, primary, frequencies_hz, settings=ffpi_settings
-        )
-        ki = coefficients["pi"]["ki"]
-        default_wmax = max(1e3 * force_limit_n, 1e3 * error_limit,
-                           10.0 * force_limit_n / ki if ki > 0 else 0.0)
+    finite_number(options.command_limit, "command_limit", positive=True)
+    coefficients, notes = spec.design(secondary, primary, options)
+    weight_limit = options.weight_limit
+    if weight_limit is None:
+        weight_limit = spec.default_weight_limit(coefficients, options)
     units = units or {}
-    uses_reference = kind in ("fxlms-broadband", "ffpi")
-    uses_frequency = coefficients.get("mode") == "harmonics"
     document = {
         "schema_version": SCHEMA_VERSION,
         "format": "activeseat-controller",
@@ -125,21 +99,22 @@ def design_controller(
         "inputs": {
             "error": {"name": str(getattr(secondary, "output", "error")),
                       "unit": units.get("error", "m/s^2")},
-            "reference": {"used": uses_reference,
+            "reference": {"used": spec.uses_reference,
                           "name": str(getattr(primary, "input", "base_accel")),
                           "unit": units.get("reference", "m/s^2")},
-            "frequency_hz": {"used": uses_frequency, "name": "fundamental", "unit": "Hz"},
+            "frequency_hz": {"used": bool(spec.tracks_frequency(options)),
+                             "name": "fundamental", "unit": "Hz"},
         },
         "output": {"name": str(getattr(secondary, "input", "command")),
                    "unit": units.get("command", "N")},
         "limits": {
-            "command_limit": float(force_limit_n),
-            "error_limit": float(error_limit),
-            "weight_limit": float(weight_limit if weight_limit is not None else default_wmax),
-            "watchdog_shrink": float(watchdog_shrink),
+            "command_limit": float(options.command_limit),
+            "error_limit": float(options.error_limit),
+            "weight_limit": float(weight_limit),
+            "watchdog_shrink": float(options.watchdog_shrink),
         },
         "coefficients": coefficients,
-        "design": notes,
+        "design": {**notes, "options": options_document(options)},
         "provenance": {
             "tool": "activeseat",
             "tool_version": tool_version(),

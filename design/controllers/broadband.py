@@ -17,7 +17,8 @@ A non-finite reference is a watchdog event (0 is pushed instead).
 
 from __future__ import annotations
 
-import numba
+from dataclasses import dataclass
+
 import numpy as np
 
 from design.controllers import rules
@@ -30,13 +31,17 @@ from design.controllers.common import (
     trip,
     weights_bad,
 )
+from design.controllers.registry import ControllerKind, DesignOptions, register_controller
 from fitting.errors import InputError
+from sysid.kernel_cache import cached_kernel
+
+CODE = 3  # kernel code of fxlms-broadband (params[0])
 
 BB_LW, BB_LS, BB_NORM, BB_MU, BB_KEEP, BB_LAMBDA, BB_FLOOR, BB_TAPS = 8, 9, 10, 11, 12, 13, 14, 15
 ST_PX, ST_PF, ST_POW, ST_W = 2, 3, 4, 5
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def broadband_kernel(state, params, error, reference, frequency_hz):
     """Broadband FXLMS kernel (contract signature); returns the limited command."""
     lw = int(params[BB_LW])
@@ -116,7 +121,7 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
     if leak >= 1.0 or lam >= 1.0:
         raise InputError(f"{where}: leakage and power_forgetting must be below 1")
     params = np.array(
-        header_params("fxlms-broadband", fs_hz, limits)
+        header_params(CODE, fs_hz, limits)
         + [float(lw), float(taps.size), 1.0 if normalised else 0.0, mu, 1.0 - leak, lam, floor]
         + [float(t) for t in taps]
     )
@@ -168,3 +173,43 @@ def design_broadband(
         "secondary_taps": taps,
     }
     return coefficients, {"step_rule": rule}
+
+
+# ----------------------------------------------------------------------------- registry
+@dataclass(frozen=True)
+class BroadbandOptions(DesignOptions):
+    """Design options of the broadband FXLMS (an FIR on the reference accelerometer).
+
+    Attributes
+    ----------
+    step_size : None (normalised, ``mu_bar``) or one absolute step (checked against eq. 7.21).
+    filter_taps : control filter length.
+    reference_rms : expected r.m.s. of the reference (m/s^2), for the bound and the limits.
+    mu_bar : normalised step of the default rule (eq. 7.21: mu_bar < 2).
+    leakage : weight leakage per sample.
+    """
+
+    step_size: float | None = None
+    filter_taps: int = 128
+    reference_rms: float = 1.0
+    mu_bar: float = 0.01
+    leakage: float = 1e-6
+
+
+def design(secondary, primary, options: BroadbandOptions) -> tuple[dict, dict]:
+    """Registry entry: :func:`design_broadband` with ``options``."""
+    return design_broadband(secondary, options.step_size, filter_taps=options.filter_taps,
+                            reference_rms=options.reference_rms, mu_bar=options.mu_bar,
+                            leakage=options.leakage)
+
+
+KIND = register_controller(ControllerKind(
+    name="fxlms-broadband", code=CODE, build=build, design=design, options=BroadbandOptions,
+    kernel=broadband_kernel, uses_reference=True, tracks_frequency=lambda options: False,
+    default_weight_limit=lambda coefficients, options: (10.0 * options.command_limit
+                                                        / options.reference_rms),
+    benchmark_options=lambda scenario, base_rms_m_s2, command_limit: BroadbandOptions(
+        command_limit=command_limit, reference_rms=base_rms_m_s2),
+    coefficients_schema={"$ref": "#/$defs/broadband"},
+    description="broadband FXLMS: an adaptive FIR on the base accelerometer",
+))

@@ -4,7 +4,7 @@ Every controller keeps its constants in ``params`` and everything it changes in 
 1-D float64). The C99 runtime in ``design/c`` mirrors these offsets exactly.
 
 ``params`` header (all kinds), slots 0-7
-    [0] kind code (1 fxlms, 2 fxlms-online, 3 fxlms-broadband, 4 lqg, 5 ffpi), [1] layout
+    [0] kind code (each kind's ``CODE``, see ``registry``), [1] layout
     version, [2] fs_hz, [3] command limit (|u| <= limit, the actuator limit, command unit),
     [4] error limit (|e| above it is a watchdog event), [5] weight limit (an adaptive weight,
     LQG state estimate or PI integrator whose magnitude exceeds it is a watchdog event),
@@ -23,13 +23,12 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from fitting.errors import InputError
+from sysid.kernel_cache import cached_kernel
 
 LAYOUT_VERSION = 2
-KIND_CODES = {"fxlms": 1, "fxlms-online": 2, "fxlms-broadband": 3, "lqg": 4, "ffpi": 5}
 
 P_KIND, P_VERSION, P_FS, P_UMAX, P_EMAX, P_WMAX, P_SHRINK = 0, 1, 2, 3, 4, 5, 6
 P_HEADER = 8
@@ -39,10 +38,10 @@ S_HEADER = 2
 TWO_PI = 6.283185307179586
 
 
-def header_params(kind: str, fs_hz: float, limits: dict) -> list[float]:
-    """Return the eight header slots of ``params`` for ``kind`` and ``limits``."""
+def header_params(code: int, fs_hz: float, limits: dict) -> list[float]:
+    """Return the eight header slots of ``params`` for kernel ``code`` and ``limits``."""
     return [
-        float(KIND_CODES[kind]),
+        float(code),
         float(LAYOUT_VERSION),
         float(fs_hz),
         float(limits["command_limit"]),
@@ -53,13 +52,13 @@ def header_params(kind: str, fs_hz: float, limits: dict) -> list[float]:
     ]
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def error_ok(params, error):
     """True when the error is finite and within the error limit (NaN-safe)."""
     return abs(error) <= params[P_EMAX]
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def reference_inputs(state, params, error, reference):
     """Count one sample of a kernel driven by the reference accelerometer; return the
     reference (0 if it is not finite) and whether both it and the error are usable."""
@@ -69,7 +68,7 @@ def reference_inputs(state, params, error, reference):
     return 0.0, False
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def trip(state, params, lo, hi):
     """Count one watchdog event and shrink (or reset) state[lo:hi]; non-finite values -> 0."""
     state[S_EVENTS] += 1.0
@@ -82,7 +81,7 @@ def trip(state, params, lo, hi):
             state[i] = 0.0
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def weights_bad(state, params, lo, hi):
     """True when any of state[lo:hi] is non-finite or above the weight limit."""
     limit = params[P_WMAX]
@@ -92,7 +91,7 @@ def weights_bad(state, params, lo, hi):
     return False
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def clip(params, u):
     """Limit the command to +-command limit (a non-finite command becomes 0)."""
     limit = params[P_UMAX]

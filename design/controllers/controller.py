@@ -1,9 +1,10 @@
 """The controller object: named coefficients (the CONTROLLER.json document) and its flat arrays.
 
 ``Controller(document)`` builds ``params`` and the initial ``state`` from the document's
-coefficients with the builder of its kind (which validates them), and exposes the contract of
-``coord/CONTRACTS.md``: ``name``, ``fs_hz``, ``state``, ``params``, ``kernel``, ``step``,
-``reset``, ``watchdog_events`` and ``config``.
+coefficients with the builder of its registered kind (which validates them), and exposes
+``name``, ``fs_hz``, ``state``, ``params``, ``kernel``, ``options`` (the design options read
+back from the document's ``design.options``), ``step``, ``reset``, ``watchdog_events`` and
+``config``.
 """
 
 from __future__ import annotations
@@ -13,19 +14,11 @@ import math
 
 import numpy as np
 
-from design.controllers import broadband, ffpi, fxlms, lqg, online
 from design.controllers.common import S_EVENTS, check_limits, finite_number
-from design.controllers.kernel import controller_kernel
+from design.controllers.kernel import BUILTIN_CODES, controller_kernel
+from design.controllers.registry import controller_kind, make_options
 from fitting.errors import InputError
 
-BUILDERS = {
-    "fxlms": fxlms.build,
-    "fxlms-online": online.build,
-    "fxlms-broadband": broadband.build,
-    "lqg": lqg.build,
-    "ffpi": ffpi.build,
-}
-KINDS = tuple(BUILDERS)
 _NAN = math.nan
 
 
@@ -47,21 +40,21 @@ def plain(value):
 class Controller:
     """One controller: flat arrays for the kernel plus the JSON-able description."""
 
-    kernel = staticmethod(controller_kernel)
-
     def __init__(self, document: dict, where: str = "controller"):
         document = plain(document)
-        kind = document.get("controller")
-        if kind not in BUILDERS:
-            raise InputError(f"{where}.controller: unknown controller {kind!r} "
-                             f"(one of {', '.join(KINDS)})")
+        kind = controller_kind(document.get("controller"), f"{where}.controller")
         fs = finite_number(document.get("fs_hz"), f"{where}.fs_hz", positive=True)
         limits = check_limits(document.get("limits") or {}, f"{where}.limits")
         coefficients = document.get("coefficients")
         if not isinstance(coefficients, dict):
             raise InputError(f"{where}.coefficients: is missing")
-        params, state, weights = BUILDERS[kind](coefficients, fs, limits, f"{where}.coefficients")
-        self.name = kind
+        params, state, weights = kind.build(coefficients, fs, limits, f"{where}.coefficients")
+        stored = (document.get("design") or {}).get("options")
+        self.options = (make_options(kind, stored, f"{where}.design.options")
+                        if isinstance(stored, dict) else None)
+        self.kind = kind
+        self.kernel = controller_kernel if kind.code in BUILTIN_CODES else kind.kernel
+        self.name = kind.name
         self.fs_hz = fs
         self.params = np.ascontiguousarray(params, dtype=np.float64)
         self.initial_state = np.ascontiguousarray(state, dtype=np.float64)

@@ -23,8 +23,8 @@ Kind-specific ``state``: [2] x(n-1), [3] feedforward output y_ff(n-1), [4] integ
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
-import numba
 import numpy as np
 import scipy.signal
 
@@ -39,7 +39,11 @@ from design.controllers.common import (
     trip,
     weights_bad,
 )
+from design.controllers.registry import ControllerKind, DesignOptions, register_controller
 from fitting.errors import InputError
+from sysid.kernel_cache import cached_kernel
+
+CODE = 5  # kernel code of ffpi (params[0])
 
 FF_K, FF_TZ, FF_TP, FF_KP, FF_KI = 8, 9, 10, 11, 12
 ST_XPREV, ST_YFF, ST_INT = 2, 3, 4
@@ -52,7 +56,7 @@ TABLE_6_2 = {  # f0 Hz: (Tz, Tp, K_ff, P, I) as printed
 MAX_PHASE_RAD = math.radians(80.0)
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def ffpi_kernel(state, params, error, reference, frequency_hz):
     """Feedforward lead-lag + PI kernel (contract signature); returns the limited command."""
     x, ok = reference_inputs(state, params, error, reference)
@@ -90,7 +94,7 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
         raise InputError(f"{where}.lead_lag.pole: {tp:g} is not inside the unit circle (unstable)")
     kp = finite_number(pi.get("kp"), f"{where}.pi.kp", nonneg=True)
     ki = finite_number(pi.get("ki"), f"{where}.pi.ki", nonneg=True)
-    params = np.array([*header_params("ffpi", fs_hz, limits), k, tz, tp, kp, ki])
+    params = np.array([*header_params(CODE, fs_hz, limits), k, tz, tp, kp, ki])
     return params, np.zeros(5), (ST_XPREV, ST_INT + 1)
 
 
@@ -167,3 +171,40 @@ def design_ffpi(secondary, primary, frequencies_hz, *, settings: str = "rule") -
         "pi": {"kp": kp, "ki": ki},
     }
     return coefficients, notes
+
+
+# ----------------------------------------------------------------------------- registry
+@dataclass(frozen=True)
+class FfpiOptions(DesignOptions):
+    """Design options of the feedforward + PI controller (chapter 6).
+
+    Attributes
+    ----------
+    frequencies_hz : the design frequency (the first is used).
+    settings : "rule" (lead-lag matched to -P/S, PI by the kappa rule) or "table-6.2".
+    """
+
+    frequencies_hz: tuple[float, ...] | None = None
+    settings: str = "rule"
+
+
+def design(secondary, primary, options: FfpiOptions) -> tuple[dict, dict]:
+    """Registry entry: :func:`design_ffpi` with ``options``."""
+    return design_ffpi(secondary, primary, options.frequencies_hz, settings=options.settings)
+
+
+def _default_weight_limit(coefficients: dict, options: FfpiOptions) -> float:
+    ki = coefficients["pi"]["ki"]
+    return max(1e3 * options.command_limit, 1e3 * options.error_limit,
+               10.0 * options.command_limit / ki if ki > 0 else 0.0)
+
+
+KIND = register_controller(ControllerKind(
+    name="ffpi", code=CODE, build=build, design=design, options=FfpiOptions, kernel=ffpi_kernel,
+    uses_reference=True, tracks_frequency=lambda options: False,
+    default_weight_limit=_default_weight_limit,
+    benchmark_options=lambda scenario, base_rms_m_s2, command_limit: FfpiOptions(
+        command_limit=command_limit, frequencies_hz=tuple(scenario.segments[0].frequencies_hz)),
+    coefficients_schema={"$ref": "#/$defs/ffpi"},
+    description="feedforward (lead-lag on the base accelerometer) + PI feedback (chapter 6)",
+))

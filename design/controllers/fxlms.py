@@ -52,8 +52,8 @@ deliver). The C runtime follows the same order.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from design.controllers import rules
@@ -72,7 +72,11 @@ from design.controllers.common import (
     trip,
     weights_bad,
 )
+from design.controllers.registry import ControllerKind, DesignOptions, register_controller
 from fitting.errors import InputError
+from sysid.kernel_cache import cached_kernel
+
+CODE = 1  # kernel code of fxlms (params[0])
 
 NB_M, NB_L, NB_MODE, NB_NORM, NB_FLOOR, NB_F0 = 8, 9, 10, 11, 12, 13
 NB_CH = 14
@@ -96,7 +100,7 @@ def state_length(m_count: int) -> int:
     return ST_PH + 12 * m_count
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def narrowband_step(state, params, taps, t0, version, error, frequency_hz, update):
     """One narrow-band FXLMS sample; current S_hat = taps[t0 : t0 + L] with ``version``."""
     fs = params[P_FS]
@@ -154,7 +158,7 @@ def narrowband_step(state, params, taps, t0, version, error, frequency_hz, updat
     return y
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def _refresh(state, params, taps, t0, m, f, rb, ob):
     """Response of S_hat (and S0) at f, the step of sub-controller m and its rotation."""
     fs = params[P_FS]
@@ -191,7 +195,7 @@ def _refresh(state, params, taps, t0, m, f, rb, ob):
     state[ob + 4] = f / fs
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def anti_windup(state, params, lo, hi, u):
     """Anti-windup: while the command u exceeds the command limit U, leak the weights.
 
@@ -207,7 +211,7 @@ def anti_windup(state, params, lo, hi, u):
             state[i] *= shrink
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def fxlms_kernel(state, params, error, reference, frequency_hz):
     """Narrow-band FXLMS kernel (contract signature); returns the limited command."""
     m_count = int(params[NB_M])
@@ -317,7 +321,7 @@ def narrowband_state(checked: dict) -> np.ndarray:
 def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
     """Return (params, state, weights (lo, hi)) for a ``fxlms`` controller."""
     checked = validate_narrowband(coefficients, fs_hz, where)
-    params = np.array(header_params("fxlms", fs_hz, limits) + narrowband_params(checked))
+    params = np.array(header_params(CODE, fs_hz, limits) + narrowband_params(checked))
     assert params.size == P_HEADER + 6 + 3 * checked["values"].size + checked["taps"].size
     state = narrowband_state(checked)
     assert state.size >= S_HEADER
@@ -413,3 +417,54 @@ def design_narrowband(
         notes["eq_7_21_bound"] = 2.0 / gain**2
         notes["absolute_steps"] = steps / gain**2 if normalised else steps
     return coefficients, notes
+
+
+# ----------------------------------------------------------------------------- registry
+@dataclass(frozen=True)
+class NarrowbandOptions(DesignOptions):
+    """Design options of the narrow-band FXLMS (section 7.7).
+
+    Attributes
+    ----------
+    frequencies_hz : fixed target frequencies (Hz), or
+    harmonics : harmonic numbers of a measured fundamental (``frequency_hz`` at run time).
+    fundamental_hz : nominal fundamental (Hz) for checks until a measurement arrives.
+    step_size : None (the rule of :mod:`rules`), a number or one per target (absolute mu,
+        checked against eq. 7.21), or a thesis table name (``rules.THESIS_STEP_SIZES``).
+    time_constant_s : convergence time constant of the default rule (s).
+    leakage : weight leakage per sample.
+    """
+
+    frequencies_hz: tuple[float, ...] | None = None
+    harmonics: tuple[float, ...] | None = None
+    fundamental_hz: float | None = None
+    step_size: float | tuple[float, ...] | str | None = None
+    time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S
+    leakage: float = 1e-6
+
+
+def design(secondary, primary, options: NarrowbandOptions) -> tuple[dict, dict]:
+    """Registry entry: :func:`design_narrowband` with ``options``."""
+    return design_narrowband(secondary, options.frequencies_hz, options.harmonics,
+                             options.step_size, fundamental_hz=options.fundamental_hz,
+                             time_constant_s=options.time_constant_s, leakage=options.leakage)
+
+
+def benchmark_options(options_type, scenario, base_rms_m_s2: float, command_limit: float):
+    """Targets of a scenario's first segment (or its harmonics of the tracked fundamental)."""
+    first = scenario.segments[0].frequencies_hz
+    if scenario.harmonics is not None:
+        return options_type(command_limit=command_limit, harmonics=tuple(scenario.harmonics),
+                            fundamental_hz=first[0] / scenario.harmonics[0])
+    return options_type(command_limit=command_limit, frequencies_hz=tuple(first))
+
+
+KIND = register_controller(ControllerKind(
+    name="fxlms", code=CODE, build=build, design=design, options=NarrowbandOptions,
+    kernel=fxlms_kernel, uses_reference=False,
+    tracks_frequency=lambda options: options.harmonics is not None,
+    default_weight_limit=lambda coefficients, options: 10.0 * options.command_limit,
+    benchmark_options=lambda *args: benchmark_options(NarrowbandOptions, *args),
+    coefficients_schema={"$ref": "#/$defs/narrowband"},
+    description="narrow-band FXLMS on an off-line S_hat (thesis 7.7)",
+))

@@ -33,8 +33,8 @@ Kind-specific ``state``: [2 : 2+n] x_p, [2+n : 2+2n] x_f (work space).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
-import numba
 import numpy as np
 import scipy.linalg
 
@@ -49,7 +49,11 @@ from design.controllers.common import (
     trip,
     weights_bad,
 )
+from design.controllers.registry import ControllerKind, DesignOptions, register_controller
 from fitting.errors import InputError
+from sysid.kernel_cache import cached_kernel
+
+CODE = 4  # kernel code of lqg (params[0])
 
 LQ_N = 8
 LQ_A = 9
@@ -61,7 +65,7 @@ DEFAULT_RHO = 1e-3
 STABILITY_MARGIN = 1.0 - 1e-9
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def lqg_kernel(state, params, error, reference, frequency_hz):
     """LQG kernel (contract signature); returns the limited command."""
     n = int(params[LQ_N])
@@ -222,7 +226,7 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
         )
     params = np.concatenate(
         [
-            header_params("lqg", fs_hz, limits),
+            header_params(CODE, fs_hz, limits),
             [float(n)],
             a.ravel(),
             vectors["B"],
@@ -299,3 +303,41 @@ def design_lqg(
              "rule": f"r = rho min|S(f_k)|^2, rho = {rho:g}; q = (1/(tau fs))^2, tau = "
                      f"{time_constant_s:g} s"}
     return coefficients, notes
+
+
+# ----------------------------------------------------------------------------- registry
+@dataclass(frozen=True)
+class LqgOptions(DesignOptions):
+    """Design options of the LQG baseline.
+
+    Attributes
+    ----------
+    frequencies_hz : tones of the disturbance model (None: a broadband model from P).
+    time_constant_s : sets the oscillators' process noise, q = (1 / (tau fs))^2 (s).
+    rho : control weight, r = rho min|S(f_k)|^2.
+    reference_rms : base r.m.s. (m/s^2) of the broadband disturbance model.
+    """
+
+    frequencies_hz: tuple[float, ...] | None = None
+    time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S
+    rho: float = DEFAULT_RHO
+    reference_rms: float = 1.0
+
+
+def design(secondary, primary, options: LqgOptions) -> tuple[dict, dict]:
+    """Registry entry: :func:`design_lqg` with ``options``."""
+    return design_lqg(secondary, primary, options.frequencies_hz,
+                      time_constant_s=options.time_constant_s, rho=options.rho,
+                      reference_rms=options.reference_rms)
+
+
+KIND = register_controller(ControllerKind(
+    name="lqg", code=CODE, build=build, design=design, options=LqgOptions, kernel=lqg_kernel,
+    uses_reference=False, tracks_frequency=lambda options: False,
+    default_weight_limit=lambda coefficients, options: 1e3 * (options.error_limit
+                                                             + options.command_limit),
+    benchmark_options=lambda scenario, base_rms_m_s2, command_limit: LqgOptions(
+        command_limit=command_limit, frequencies_hz=tuple(scenario.segments[0].frequencies_hz)),
+    coefficients_schema={"$ref": "#/$defs/lqg"},
+    description="LQG baseline: Kalman filter on an ERA model of S with tone oscillators",
+))

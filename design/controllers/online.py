@@ -25,8 +25,8 @@ y + v (``fxlms.anti_windup``), command = clip(y + v).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from design.controllers import fxlms
@@ -41,10 +41,15 @@ from design.controllers.common import (
     trip,
     weights_bad,
 )
+from design.controllers.registry import ControllerKind, register_controller
 from design.noise import next_uniform
 from fitting.errors import InputError
 from sysid import adaptive
+from sysid.kernel_cache import cached_kernel
 
+CODE = 2  # kernel code of fxlms-online (params[0])
+
+DEFAULT_FBLMS_STEP = 0.003
 FBLMS_HEADER = 4  # sysid.adaptive: [0] pos, [1] blocks, [2] diverged, [3] last e'; then weights
 
 
@@ -53,7 +58,7 @@ def extra_params_offset(m_count: int, n_taps: int) -> int:
     return fxlms.taps_offset(m_count) + n_taps
 
 
-@numba.njit(cache=True)
+@cached_kernel()
 def online_kernel(state, params, error, reference, frequency_hz):
     """FXLMS with on-line FBLMS modelling (contract signature); returns the limited command."""
     m_count = int(params[fxlms.NB_M])
@@ -142,7 +147,7 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
     )
     seed = extra["seed"]
     params = np.array(
-        header_params("fxlms-online", fs_hz, limits)
+        header_params(CODE, fs_hz, limits)
         + fxlms.narrowband_params(checked)
         + [extra["half_width"], float(seed >> 32), float(seed & 0xFFFFFFFF), 0.0]
         + [float(p) for p in f_params]
@@ -183,8 +188,48 @@ def default_online_block(taps: np.ndarray, aux_noise_error_rms: float, noise_see
         "aux_noise_variance": aux_noise_error_rms**2 / energy,
         "noise_seed": int(noise_seed),
         "fblms_block_length": int(np.asarray(taps).size),
-        "fblms_step": 0.003,
+        "fblms_step": DEFAULT_FBLMS_STEP,
         "fblms_power_forgetting": 0.9,
         "fblms_error_weight": 10.0,
         "fblms_power_floor": 1e-12,
     }
+
+
+# ----------------------------------------------------------------------------- registry
+@dataclass(frozen=True)
+class OnlineOptions(fxlms.NarrowbandOptions):
+    """Design options of FXLMS with on-line secondary-path modelling (section 7.4).
+
+    Attributes (beyond :class:`design.controllers.fxlms.NarrowbandOptions`)
+    ----------
+    aux_noise_error_rms : r.m.s. of the auxiliary noise's part of the error, through S_hat
+        (error unit, default 0.02 m/s^2); its variance is rms^2 / sum(S_hat^2).
+    noise_seed : seed of the auxiliary noise generator.
+    identification_step : FBLMS step mu0 per block (see :func:`default_online_block`).
+    """
+
+    aux_noise_error_rms: float = 0.02
+    noise_seed: int = 1
+    identification_step: float = DEFAULT_FBLMS_STEP
+
+
+def design(secondary, primary, options: OnlineOptions) -> tuple[dict, dict]:
+    """Registry entry: the narrow-band design plus the on-line modelling block."""
+    coefficients, notes = fxlms.design(secondary, primary, options)
+    block = default_online_block(np.asarray(secondary.taps, dtype=float),
+                                 options.aux_noise_error_rms, options.noise_seed)
+    block["fblms_step"] = finite_number(options.identification_step, "identification_step",
+                                        positive=True)
+    coefficients["online"] = block
+    return coefficients, notes
+
+
+KIND = register_controller(ControllerKind(
+    name="fxlms-online", code=CODE, build=build, design=design, options=OnlineOptions,
+    kernel=online_kernel, uses_reference=False,
+    tracks_frequency=lambda options: options.harmonics is not None,
+    default_weight_limit=lambda coefficients, options: 10.0 * options.command_limit,
+    benchmark_options=lambda *args: fxlms.benchmark_options(OnlineOptions, *args),
+    coefficients_schema={"allOf": [{"$ref": "#/$defs/narrowband"}, {"required": ["online"]}]},
+    description="narrow-band FXLMS with on-line FBLMS modelling of S (thesis 7.4-7.5)",
+))

@@ -1,0 +1,149 @@
+"""Sub-commands ``benchmark`` (controllers on the scenario suite), ``calibrate`` (the rig-twin
+calibration report) and ``record`` (a simulated plant's recording)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from fitting.errors import InputError
+from fitting.files import atomic_write_json
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add this module's sub-commands to the ``activeseat`` parser."""
+    from design.benchmark import controller_names
+    from design.plants import PLANT_KINDS
+    from design.scenarios import SCENARIOS
+
+    bench = subparsers.add_parser("benchmark", help="run controllers on the scenario suite")
+    bench.add_argument("--scenario", required=True,
+                       help=f"scenario name or 'all' ({', '.join(SCENARIOS)})")
+    bench.add_argument("--controller", required=True,
+                       help=f"controller kind or 'all' ({', '.join(controller_names())})")
+    bench.add_argument("--seed", type=int, default=0,
+                       help="seed of the excitation and sensor noise (default 0)")
+    bench.add_argument("--out", help="BENCH.json to write (default: none, table only)")
+    bench.add_argument("--plots", help="folder for the plots of each run (default: none)")
+    bench.set_defaults(handler=_benchmark)
+    cal = subparsers.add_parser("calibrate", help="rig-twin calibration report (chapter 5)")
+    cal.add_argument("--json", action="store_true",
+                     help="print the report as JSON (default: a text summary)")
+    cal.set_defaults(handler=_calibrate)
+    rec = subparsers.add_parser(
+        "record", help="simulate a plant and write a rig recording (sysid CSV format)")
+    rec.add_argument("--plant", default="rig-twin", choices=list(PLANT_KINDS),
+                     help="plant to simulate (default rig-twin)")
+    rec.add_argument("--occupant", default="model", choices=["model", "dummy", "empty"],
+                     help="rig-twin occupant: fitted 5-DOF model (default), 55 kg dummy, or "
+                     "empty seat")
+    rec.add_argument("--duration-s", type=float, default=20.0,
+                     help="length of the recording in s (default 20; ignored with --base)")
+    rec.add_argument("--command-rms", type=float, default=0.0,
+                     help="white noise on the actuator command, in the plant's command unit "
+                     "(N for rig-twin; default 0)")
+    rec.add_argument("--base-rms", type=float, default=0.0,
+                     help="white base acceleration in m/s^2 (default 0)")
+    rec.add_argument("--base", help="base acceleration from a recording CSV (e.g. of "
+                     "`activeseat excite`) instead of white noise (default: none)")
+    rec.add_argument("--base-channel", default="base_accel",
+                     help="channel of --base, in m/s^2 (default base_accel)")
+    rec.add_argument("--seed", type=int, default=0,
+                     help="seed of the white noise and the sensor noise (default 0)")
+    rec.add_argument("--out", required=True, help="recording CSV to write")
+    rec.set_defaults(handler=_record)
+
+
+def _benchmark(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from design import benchmark
+    from design.benchmark.plots import write_plots
+    from design.scenarios import get_scenario
+
+    scenarios = benchmark.suite_names() if args.scenario == "all" else (args.scenario,)
+    controllers = benchmark.controller_names() if args.controller == "all" else (args.controller,)
+    for s in scenarios:
+        get_scenario(s)
+    for c in controllers:
+        benchmark.check_controller(c)
+    if args.seed < 0:
+        raise InputError(f"--seed: must be >= 0, got {args.seed}")
+    records = []
+    with tqdm(total=len(scenarios) * len(controllers), file=sys.stderr) as bar:
+        for s in scenarios:
+            for c in controllers:
+                bar.set_description(f"{s} {c}")
+                data = benchmark.simulate_run(s, c, args.seed)
+                records.append(data.record)
+                if args.plots:
+                    write_plots(data, args.plots)
+                bar.update(1)
+    print(benchmark.format_table(records))
+    if args.out:
+        atomic_write_json(args.out, {"format": "activeseat-benchmark", "runs": records})
+    return 0
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    from design.plants.calibration import calibration_report
+
+    report = calibration_report()
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print("rig-twin calibration (stepped sine 1-25 Hz, 0.5 Hz steps)")
+    print("empty seat, base level -> resonance, peak transmissibility:")
+    for lv in report["empty_seat"]:
+        print(f"  {lv['base_g']:5.2f} g  {lv['resonance_hz']:5.1f} Hz  "
+              f"{lv['peak_transmissibility']:5.2f}")
+    print(f"empty seat at 0.1 g: {report['empty_resonance_hz']:.1f} Hz, "
+          f"peak {report['empty_peak_transmissibility']:.2f} "
+          f"(thesis: 10-14 Hz, > 2) -> {'ok' if report['empty_ok'] else 'NOT MET'}")
+    first = report["dummy_first_resonance_transmissibility_hz"]
+    print(f"with the dummy: first resonance {first:.1f}"
+          f" Hz (base 0.1 g), {report['dummy_first_resonance_force_hz']:.1f} Hz (actuator force)"
+          f" (thesis: below 10 Hz) -> {'ok' if report['dummy_ok'] else 'NOT MET'}")
+    return 0
+
+
+def _record(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from design.plants import build_plant
+
+    if not args.out.lower().endswith(".csv"):
+        raise InputError(f"--out: {args.out!r} must be a .csv file")
+    for option, value in (("--command-rms", args.command_rms), ("--base-rms", args.base_rms)):
+        if not (np.isfinite(value) and value >= 0):
+            raise InputError(f"{option}: must be a finite number >= 0, got {value}")
+    if args.seed < 0:
+        raise InputError(f"--seed: must be >= 0, got {args.seed}")
+    options = {}
+    if args.plant == "rig-twin":
+        options["occupant"] = None if args.occupant == "empty" else args.occupant
+    elif args.occupant != "model":
+        raise InputError(f"--occupant: {args.plant} has no occupant")
+    plant = build_plant(args.plant, **options)
+    rng = np.random.default_rng(args.seed)
+    if args.base:
+        from sysid.timeseries import read_recording
+
+        recording = read_recording(args.base)
+        if recording.fs_hz != plant.fs_hz:
+            raise InputError(f"{args.base}: sampled at {recording.fs_hz:g} Hz, the plant runs "
+                             f"at {plant.fs_hz:g} Hz")
+        base = recording.channel(args.base_channel)
+        if args.base_rms:
+            raise InputError("--base-rms: give either --base or --base-rms, not both")
+    else:
+        if not args.duration_s > 0:
+            raise InputError(f"--duration-s: must be > 0, got {args.duration_s}")
+        n = round(args.duration_s * plant.fs_hz)
+        base = args.base_rms * rng.standard_normal(n)
+    command = args.command_rms * rng.standard_normal(base.size)
+    plant.write_recording(args.out, base, command, seed=args.seed)
+    print(f"recorded {base.size} samples of {plant.name} ({', '.join(plant.sensor_names)}) "
+          f"-> {args.out}")
+    return 0

@@ -1,0 +1,195 @@
+"""The benchmark harness: (scenario, controller, seed) -> a plain result record.
+
+For each run: build the scenario's plant; identify S and P off-line on it
+(:mod:`design.benchmark.identification`); design the controller by its registered kind's
+default rules (``ControllerKind.benchmark_options``); then run the compiled closed loop
+(:mod:`design.closed_loop`) and, with the same seed (same sensor noise), the uncontrolled
+plant; the record is built by :mod:`design.benchmark.record`. Everything is a pure function of
+(scenario, controller, seed); a scenario may be given by name or as a :class:`Scenario`
+(e.g. a shipped one with other plant options), and the identification and uncontrolled runs
+are cached by the scenario's content, not its name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from design.benchmark.identification import identify_paths
+from design.benchmark.record import build_record
+from design.closed_loop import run_closed_loop
+from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
+from design.plants import Plant, build_plant
+from design.scenarios import SCENARIOS, Scenario, base_signal, get_scenario
+from fitting.errors import InputError
+
+MAX_TRACE = 64
+TRACE_EVERY = 10
+_CACHE_SIZE = 32
+
+
+def controller_names() -> tuple[str, ...]:
+    """The registered controller kinds, sorted (the benchmark's ``all``)."""
+    return tuple(sorted(CONTROLLER_KINDS))
+
+
+def check_controller(name: str) -> str:
+    """Validate a controller name (one-line InputError listing the known ones)."""
+    if name not in CONTROLLER_KINDS:
+        raise InputError(f"unknown controller {name!r} (known: "
+                         f"{', '.join(controller_names())}, all)")
+    return name
+
+
+def resolve_scenario(scenario: str | Scenario) -> Scenario:
+    """A :class:`Scenario` from a name of the suite, or the scenario itself."""
+    return scenario if isinstance(scenario, Scenario) else get_scenario(scenario)
+
+
+def scenario_plant(scenario: str | Scenario) -> Plant:
+    """The plant of a scenario, with its options."""
+    scenario = resolve_scenario(scenario)
+    return build_plant(scenario.plant, **dict(scenario.plant_options))
+
+
+def _initial_plant(scenario: Scenario) -> Plant:
+    """The plant as it is at switch-on (before any mass change), used for identification."""
+    options = dict(scenario.plant_options)
+    options.pop("mass_change", None)
+    options.pop("damper_drift_per_s", None)
+    return build_plant(scenario.plant, **options)
+
+
+class _ContentCache:
+    """A small cache keyed by a scenario's content (its fields as canonical JSON) and a seed."""
+
+    def __init__(self, compute):
+        self._compute = compute
+        self._values: dict[tuple[str, int], object] = {}
+
+    def __call__(self, scenario: Scenario, seed: int):
+        key = (json.dumps(dataclasses.asdict(scenario), sort_keys=True, default=str), seed)
+        if key not in self._values:
+            if len(self._values) >= _CACHE_SIZE:
+                self._values.pop(next(iter(self._values)))
+            self._values[key] = self._compute(scenario, seed)
+        return self._values[key]
+
+
+def _identify(scenario: Scenario, seed: int):
+    return identify_paths(_initial_plant(scenario), scenario.error_sensor,
+                          scenario.secondary_taps, seed)
+
+
+def _uncontrolled_run(scenario: Scenario, seed: int) -> np.ndarray:
+    plant = scenario_plant(scenario)
+    base = base_signal(scenario, seed, plant.fs_hz).base_m_s2
+    off = plant.simulate(base, np.zeros(base.size), seed=seed)
+    off.setflags(write=False)
+    return off
+
+
+scenario_paths = _ContentCache(_identify)
+"""Off-line (S, P) of a scenario's plant at switch-on, cached per (scenario, seed)."""
+uncontrolled = _ContentCache(_uncontrolled_run)
+"""The plant's outputs without control (same base and sensor noise as the controlled run),
+shared by every controller of a (scenario, seed); read-only."""
+
+
+def design_for(scenario: str | Scenario, controller: str, seed: int, base_rms: float):
+    """Design ``controller`` for ``scenario`` by its default rules on the identified paths."""
+    scenario = resolve_scenario(scenario)
+    kind = controller_kind(controller)
+    secondary, primary = scenario_paths(scenario, int(seed))
+    limit = scenario_plant(scenario).command_limit
+    options = kind.benchmark_options(scenario, float(base_rms), float(limit))
+    return design_controller(controller, secondary, primary, options)
+
+
+@dataclass(frozen=True)
+class RunData:
+    """Arrays of one run (for plots); ``record`` is the plain result."""
+
+    scenario: Scenario
+    fs_hz: float
+    sensor_names: tuple[str, ...]
+    off: np.ndarray
+    on: np.ndarray
+    commands: np.ndarray
+    trace: np.ndarray
+    trace_every: int
+    record: dict
+
+
+def _check_seed(seed) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError(f"seed must be a non-negative integer, got {seed!r}")
+    return int(seed)
+
+
+def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
+                 controller=None) -> RunData:
+    """Run one (scenario, controller, seed) and compute its record; keep the arrays.
+
+    ``controller`` runs a given controller object (e.g. ``Runtime.load(...).controller`` of an
+    exported CONTROLLER.json) instead of the one designed by the default rules; it must be of
+    kind ``controller_name``.
+    """
+    t0 = time.perf_counter()
+    scenario = resolve_scenario(scenario)
+    check_controller(controller_name)
+    seed = _check_seed(seed)
+    plant = scenario_plant(scenario)
+    fs = plant.fs_hz
+    exc = base_signal(scenario, seed, fs)
+    n = exc.base_m_s2.size
+    # the reference accelerometer sees the base with the plant's sensor noise
+    rng = np.random.default_rng(seed + 104729)
+    reference = exc.base_m_s2 + plant.sensor_noise_rms * rng.standard_normal(n)
+    if controller is None:
+        ctrl = design_for(scenario, controller_name, seed, float(np.std(exc.base_m_s2)))
+    elif controller.name != controller_name:
+        raise InputError(f"controller: a {controller.name!r} controller given "
+                         f"for a {controller_name!r} run")
+    else:
+        ctrl = controller
+    ctrl.reset()
+    switch_on = round(scenario.switch_on_s * fs)
+    lo, hi = ctrl.weights_range
+    hi = min(hi, lo + MAX_TRACE)
+    pstate = plant.new_state(seed)
+    on, commands, trace = run_closed_loop(
+        ctrl, plant, pstate, exc.base_m_s2, exc.fundamental_hz, reference,
+        plant.sensor_index(scenario.error_sensor), switch_on, record=(lo, hi),
+        record_every=TRACE_EVERY)
+    off = uncontrolled(scenario, seed)
+    record = build_record(scenario, controller_name, seed, plant, exc, off, on, commands,
+                          plant.counters(pstate), ctrl, switch_on)
+    record["wall_s"] = time.perf_counter() - t0
+    return RunData(scenario, fs, plant.sensor_names, off, on, commands, trace, TRACE_EVERY,
+                   record)
+
+
+def run(scenario: str | Scenario, controller: str, seed: int = 0) -> dict:
+    """Pure function (scenario name or Scenario, controller name, seed) -> plain record."""
+    return simulate_run(scenario, controller, seed).record
+
+
+def run_suite(scenarios, controllers, seed: int = 0, progress=None) -> list[dict]:
+    """Run every (scenario, controller) pair; ``progress`` is called after each run."""
+    out = []
+    for s in scenarios:
+        for c in controllers:
+            out.append(run(s, c, seed))
+            if progress is not None:
+                progress(s, c)
+    return out
+
+
+def suite_names() -> tuple[str, ...]:
+    """Scenario names of the suite, in order."""
+    return tuple(SCENARIOS)

@@ -1,0 +1,45 @@
+"""Off-line identification of a scenario's paths, as a user would do it on the rig.
+
+White noise on the command (base at rest) gives the secondary path S, white base acceleration
+(no command) the primary path P, both as FIR models (``sysid.fir.identify_fir``) at the
+scenario's error sensor, on the plant as it is at switch-on. The excitation levels are the
+plant's own (``Plant.identification_command_rms``, ``Plant.identification_base_rms``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from design.plants import Plant
+from sysid.fir import fit_percent, identify_fir
+from sysid.paths import PathModel
+
+IDENT_DURATION_S = 20.0
+
+
+def identify_paths(plant: Plant, error_sensor: str, taps: int, seed: int):
+    """Return (S, P) as ``sysid.paths.PathModel`` FIR models of ``taps`` taps.
+
+    The command noise comes from ``default_rng(seed + 7919)``; the two recordings use the
+    plant's sensor-noise seeds ``seed + 1`` and ``seed + 2``.
+    """
+    rng = np.random.default_rng(int(seed) + 7919)
+    n = int(IDENT_DURATION_S * plant.fs_hz)
+    idx = plant.sensor_index(error_sensor)
+    u = plant.identification_command_rms * rng.standard_normal(n)
+    y = plant.simulate(np.zeros(n), u, seed=int(seed) + 1)[:, idx]
+    s_taps = identify_fir(u, y, taps)
+    b = plant.identification_base_rms * rng.standard_normal(n)
+    yp = plant.simulate(b, np.zeros(n), seed=int(seed) + 2)[:, idx]
+    p_taps = identify_fir(b, yp, taps)
+
+    def fir_out(x, h):
+        return np.convolve(x, h)[: x.size]
+
+    secondary = PathModel(kind="fir", fs_hz=plant.fs_hz, input="command", output=error_sensor,
+                          taps=s_taps, fit_percent=fit_percent(y, fir_out(u, s_taps)),
+                          method=f"benchmark white-noise FIR ({plant.command_unit})")
+    primary = PathModel(kind="fir", fs_hz=plant.fs_hz, input="base_accel", output=error_sensor,
+                        taps=p_taps, fit_percent=fit_percent(yp, fir_out(b, p_taps)),
+                        method="benchmark white-noise FIR")
+    return secondary, primary

@@ -1,0 +1,93 @@
+"""The plain record of one benchmark run: attenuation per sensor and target, settling, comfort
+metrics, command effort and saturation, watchdog events.
+
+"before" values are the uncontrolled run, "after" the controlled one, both over the steady
+window at the end of each segment (the last ``evaluate_s`` seconds), so that time-varying
+scenarios (switching, mass change) compare like with like.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from design import metrics
+
+
+def frequency_key(frequency_hz: float) -> str:
+    """The key of a target frequency in a record (``6``, ``12.5``)."""
+    return f"{frequency_hz:g}"
+
+
+def _segment_results(scenario, plant, exc, off, on, switch_on) -> tuple[dict, list[dict]]:
+    """Attenuation per sensor and target, and per segment at the error sensor with its
+    settling time (the 2-s running median of the 1-s track against its own final value)."""
+    fs = plant.fs_hz
+    broadband = scenario.broadband_band_hz is not None
+    nwin = int(scenario.evaluate_s * fs)
+    err = plant.sensor_index(scenario.error_sensor)
+    attenuation = {s: {} for s in plant.sensor_names}
+    segments = []
+    for seg, (lo, hi) in zip(scenario.segments, exc.segment_bounds, strict=True):
+        w0 = max(hi - nwin, lo, switch_on)
+        seg_att = {}
+        for c, sensor in enumerate(plant.sensor_names):
+            for f in seg.frequencies_hz:
+                value = metrics.attenuation_db(off[w0:hi, c], on[w0:hi, c], fs, f, broadband)
+                attenuation[sensor][frequency_key(f)] = value
+                if c == err:
+                    seg_att[frequency_key(f)] = value
+        start = max(lo, switch_on)
+        settle = float("nan")
+        if not broadband and hi - start >= int(2 * fs):
+            t, track = metrics.attenuation_track(off[start:hi, err], on[start:hi, err], fs,
+                                                 seg.frequencies_hz)
+            # the final value by the same estimator as the track (the median of its steady
+            # window), so that a bias between estimators does not count as not settled
+            final = float(np.median(track[t >= (w0 - start) / fs]))
+            settle = metrics.settling_time(t, track, final)
+        segments.append({"start_s": lo / fs, "frequencies_hz": list(seg.frequencies_hz),
+                         "attenuation_db": seg_att,
+                         "settling_s": settle if np.isfinite(settle) else None})
+    return attenuation, segments
+
+
+def _comfort(scenario, plant, exc, off, on, switch_on) -> dict:
+    """Wk-weighted r.m.s. and VDV per sensor over the last steady window, before and after."""
+    fs = plant.fs_hz
+    last_lo = max(exc.segment_bounds[-1][1] - int(scenario.evaluate_s * fs), switch_on)
+    out = {"wk_rms_before": {}, "wk_rms_after": {}, "vdv_before": {}, "vdv_after": {}}
+    for c, sensor in enumerate(plant.sensor_names):
+        w_off = metrics.wk_filter(off[:, c], fs)[last_lo:]
+        w_on = metrics.wk_filter(on[:, c], fs)[last_lo:]
+        out["wk_rms_before"][sensor] = metrics.rms(w_off)
+        out["wk_rms_after"][sensor] = metrics.rms(w_on)
+        out["vdv_before"][sensor] = metrics.vdv(w_off, fs)
+        out["vdv_after"][sensor] = metrics.vdv(w_on, fs)
+    return out
+
+
+def build_record(scenario, controller_name: str, seed: int, plant, exc, off, on, commands,
+                 counters: dict, ctrl, switch_on: int) -> dict:
+    """The plain (JSON-able) record of one run; see the module docstring."""
+    attenuation, segments = _segment_results(scenario, plant, exc, off, on, switch_on)
+    after = commands[switch_on:]
+    limit = float(ctrl.config["limits"]["command_limit"])
+    n_on = max(after.size, 1)
+    clipped = int(np.count_nonzero(np.abs(after) >= 0.999 * limit))
+    settles = [s["settling_s"] for s in segments if s["settling_s"] is not None]
+    return {
+        "scenario": scenario.name,
+        "controller": controller_name,
+        "seed": seed,
+        "attenuation_db": attenuation,
+        **_comfort(scenario, plant, exc, off, on, switch_on),
+        "settling_s": max(settles) if settles else None,
+        "command_peak": float(np.max(np.abs(after))) if after.size else 0.0,
+        "command_rms": metrics.rms(after) if after.size else 0.0,
+        "saturated_fraction": min(1.0, (clipped + counters["saturated_samples"]) / n_on),
+        "end_stop_fraction": counters["end_stop_samples"] / max(commands.size, 1),
+        "watchdog_events": int(ctrl.watchdog_events),
+        "error_sensor": scenario.error_sensor,
+        "segments": segments,
+        "command_unit": plant.command_unit,
+    }

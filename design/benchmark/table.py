@@ -1,0 +1,23 @@
+"""The benchmark's terminal table: one line per run."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+
+def format_table(records: list[dict]) -> str:
+    """Terminal table: attenuation at the error sensor per tone, settling, force, saturation."""
+    rows = []
+    for r in records:
+        att = r["attenuation_db"][r["error_sensor"]]
+        rows.append({
+            "scenario": r["scenario"], "controller": r["controller"],
+            "error": r["error_sensor"],
+            "attenuation_db": " ".join(f"{f}:{v:.1f}" for f, v in att.items()),
+            "settling_s": "-" if r["settling_s"] is None else f"{r['settling_s']:.1f}",
+            "command_peak": f"{r['command_peak']:.1f}",
+            "saturated": f"{r['saturated_fraction']:.3f}",
+            "watchdog": r["watchdog_events"],
+            "wall_s": f"{r['wall_s']:.2f}",
+        })
+    return pd.DataFrame(rows).to_string(index=False)

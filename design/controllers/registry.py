@@ -1,0 +1,131 @@
+"""The controller registry: one record per controller kind, declared in the kind's own module.
+
+A :class:`ControllerKind` holds everything the rest of the workbench needs to know of a kind:
+its name, the code its kernel dispatches on, the builder (named coefficients -> flat arrays),
+the design function ``design(secondary, primary, options) -> (coefficients, notes)``, its
+options dataclass (with the defaults), whether it reads the reference accelerometer or tracks
+a measured frequency, its default weight limit, how the benchmark sets it up for a scenario,
+and the JSON Schema of its coefficients. The command line's choices, the benchmark's list, the
+CONTROLLER.json schema's enum and the kernel dispatch all come from :data:`CONTROLLER_KINDS`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from fitting.errors import InputError
+
+
+@dataclass(frozen=True)
+class DesignOptions:
+    """Options every controller kind takes: the limits written into CONTROLLER.json.
+
+    Attributes
+    ----------
+    command_limit : |command| limit in the unit of S's input (default 1116: the peak force of
+        one actuator in N, thesis Table 5.1).
+    error_limit : |error| above it is a watchdog event (error unit, default 100 m/s^2).
+    weight_limit : |weight| above it is a watchdog event (None: the kind's default rule).
+    watchdog_shrink : factor applied to the weights on a watchdog event (0 = reset).
+    """
+
+    command_limit: float = 1116.0
+    error_limit: float = 100.0
+    weight_limit: float | None = None
+    watchdog_shrink: float = 0.0
+
+
+@dataclass(frozen=True)
+class ControllerKind:
+    """Everything the workbench knows of one controller kind (see the module docstring).
+
+    Attributes
+    ----------
+    name : the kind's name (``controller`` in CONTROLLER.json, the CLI choice).
+    code : kernel code stored in ``params[0]``.
+    build : (coefficients, fs_hz, limits, where) -> (params, state, (lo, hi) of the weights).
+    design : (secondary, primary, options) -> (coefficients, design notes).
+    options : the kind's frozen options dataclass (a :class:`DesignOptions`).
+    kernel : the one-sample numba kernel (state, params, error, reference, frequency_hz).
+    uses_reference : the kernel reads the base (reference) accelerometer.
+    tracks_frequency : (options) -> whether the kernel follows a measured fundamental.
+    default_weight_limit : (coefficients, options) -> weight limit when none is given.
+    benchmark_options : (scenario, base_rms_m_s2, command_limit) -> options for a scenario.
+    coefficients_schema : JSON Schema of the ``coefficients`` block.
+    description : one line for help texts.
+    """
+
+    name: str
+    code: int
+    build: Callable[..., tuple]
+    design: Callable[..., tuple[dict, dict]]
+    options: type
+    kernel: Any
+    uses_reference: bool
+    tracks_frequency: Callable[[Any], bool]
+    default_weight_limit: Callable[[dict, Any], float]
+    benchmark_options: Callable[..., Any]
+    coefficients_schema: dict = field(default_factory=lambda: {"type": "object"})
+    description: str = ""
+
+
+CONTROLLER_KINDS: dict[str, ControllerKind] = {}
+
+
+def register_controller(kind: ControllerKind) -> ControllerKind:
+    """Add a kind to :data:`CONTROLLER_KINDS` (its name and code must be new)."""
+    for other in CONTROLLER_KINDS.values():
+        if other.name != kind.name and other.code == kind.code:
+            raise ValueError(f"controller code {kind.code} is taken by {other.name!r}")
+    if kind.name in CONTROLLER_KINDS and CONTROLLER_KINDS[kind.name] != kind:
+        raise ValueError(f"controller {kind.name!r} is registered already")
+    CONTROLLER_KINDS[kind.name] = kind
+    return kind
+
+
+def controller_kind(name: str, where: str = "controller") -> ControllerKind:
+    """The registered kind of ``name`` (unknown names: one-line InputError listing them)."""
+    if name not in CONTROLLER_KINDS:
+        raise InputError(f"{where}: unknown controller {name!r} "
+                         f"(one of {', '.join(CONTROLLER_KINDS)})")
+    return CONTROLLER_KINDS[name]
+
+
+def kind_by_code(code: int) -> ControllerKind:
+    """The registered kind whose kernel code is ``code``."""
+    for kind in CONTROLLER_KINDS.values():
+        if kind.code == code:
+            return kind
+    raise InputError(f"controller: no registered kind has code {code}")
+
+
+def make_options(kind: ControllerKind, values: dict | None = None, where: str = "options",
+                 **more) -> Any:
+    """Build ``kind``'s options dataclass from a mapping (e.g. CONTROLLER.json's
+    ``design.options``) and keyword values; unknown names are an InputError; lists become
+    tuples."""
+    given = {**(values or {}), **more}
+    names = {f.name for f in dataclasses.fields(kind.options)}
+    unknown = sorted(set(given) - names)
+    if unknown:
+        raise InputError(f"{where}: {kind.name} has no option {unknown[0]!r} "
+                         f"(its options: {', '.join(sorted(names))})")
+    converted = {k: tuple(v) if isinstance(v, list) else v for k, v in given.items()}
+    return kind.options(**converted)
+
+
+def options_document(options: Any) -> dict:
+    """The JSON-able form of an options dataclass (tuples become lists, NaN refused)."""
+    out = {}
+    for f in dataclasses.fields(options):
+        value = getattr(options, f.name)
+        if isinstance(value, tuple):
+            value = list(value)
+        if isinstance(value, float) and not math.isfinite(value):
+            raise InputError(f"options.{f.name}: must be finite, got {value}")
+        out[f.name] = value
+    return out

@@ -1,0 +1,63 @@
+"""The compiled open loop of every plant: one loop, dispatching on the plant's code.
+
+``plant_step(code, pstate, pparams, base, command, outputs_out)`` calls the built-in kernel of
+``code`` (the way :func:`design.controllers.kernel.controller_kernel` dispatches on a controller
+code), so that the loops that call it are ordinary cached numba functions. A plant registered
+with ``code = 0`` (its kernel defined outside this package) runs through
+:func:`_open_loop_generic`, which takes the kernel as an argument: numba cannot cache such a
+function, so it is compiled once in every process.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from design.plants.rig_twin_kernel import CODE as RIG_TWIN_CODE
+from design.plants.rig_twin_kernel import rig_twin_kernel
+from design.plants.thesis_sim import CODE as THESIS_SIM_CODE
+from design.plants.thesis_sim import thesis_sim_kernel
+from sysid.kernel_cache import cached_kernel
+
+BUILTIN_CODES = (THESIS_SIM_CODE, RIG_TWIN_CODE)
+
+
+@cached_kernel()
+def plant_step(code, pstate, pparams, base_accel_m_s2, command, outputs_out):
+    """Advance the built-in plant of ``code`` one sample (see :mod:`design.plants.base`)."""
+    if code == RIG_TWIN_CODE:
+        rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out)
+    elif code == THESIS_SIM_CODE:
+        thesis_sim_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out)
+
+
+@cached_kernel()
+def _open_loop_builtin(code, pstate, pparams, base, command, n_sensors):
+    n = base.size
+    out = np.zeros((n, n_sensors))
+    y = np.zeros(n_sensors)
+    for k in range(n):
+        for c in range(n_sensors):
+            out[k, c] = y[c]
+        plant_step(code, pstate, pparams, base[k], command[k], y)
+    return out
+
+
+@numba.njit
+def _open_loop_generic(kernel, pstate, pparams, base, command, n_sensors):
+    n = base.size
+    out = np.zeros((n, n_sensors))
+    y = np.zeros(n_sensors)
+    for k in range(n):
+        for c in range(n_sensors):
+            out[k, c] = y[c]
+        kernel(pstate, pparams, base[k], command[k], y)
+    return out
+
+
+def open_loop(plant, pstate: np.ndarray, base: np.ndarray, command: np.ndarray) -> np.ndarray:
+    """Run ``plant`` from ``pstate`` (mutated) over (n,) base and command; (n, sensors) out."""
+    n_sensors = len(plant.sensor_names)
+    if plant.code in BUILTIN_CODES:
+        return _open_loop_builtin(plant.code, pstate, plant.params, base, command, n_sensors)
+    return _open_loop_generic(plant.kernel, pstate, plant.params, base, command, n_sensors)
