@@ -33,8 +33,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     cal.set_defaults(handler=_calibrate)
     rec = subparsers.add_parser(
         "record", help="simulate a plant and write a rig recording (sysid CSV format)")
-    rec.add_argument("--plant", default="rig-twin", choices=list(PLANT_KINDS),
-                     help="plant to simulate (default rig-twin)")
+    rec.add_argument("--plant", default="rig-twin",
+                     help=f"plant to simulate: {', '.join(PLANT_KINDS)} (default rig-twin)")
     rec.add_argument("--occupant", default="model", choices=["model", "dummy", "empty"],
                      help="rig-twin occupant: fitted 5-DOF model (default), 55 kg dummy, or "
                      "empty seat")

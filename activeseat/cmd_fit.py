@@ -26,32 +26,41 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     model_help = "library model name (see `activeseat models`) or a model TOML file"
     fit = subparsers.add_parser("fit", help="fit a biodynamic model to measured responses")
     fit.add_argument("--model", required=True, help=model_help)
-    fit.add_argument("--data", required=True, help="CSV: frequency_hz + stht/dpmi/apm columns")
+    fit.add_argument("--data", required=True,
+                     help="CSV: frequency_hz (Hz) + stht/dpmi (N s/m)/apm (kg) columns")
     fit.add_argument("--bounds", help="CSV name,initial,lower,upper (default: the model's)")
-    fit.add_argument("--mode", default="joint", choices=("joint", "thesis"))
-    fit.add_argument("--objective", default="mean", choices=("mean", "dominate"))
+    fit.add_argument("--mode", default="joint", choices=("joint", "thesis"),
+                     help="joint: one parameter set for every curve (default); thesis: per-"
+                     "function fits averaged (thesis 3.5)")
+    fit.add_argument("--objective", default="mean", choices=("mean", "dominate"),
+                     help="mean: maximise the mean GOF (default); dominate: the same with every "
+                     "GOF at least Table 3.5's")
     fit.add_argument("--starts", type=int, default=8, help="multi-start count (default 8)")
-    fit.add_argument("--seed", type=int, default=0, help="seed of the start points")
+    fit.add_argument("--seed", type=int, default=0, help="seed of the start points (default 0)")
     fit.add_argument(
         "--weight", action="append", default=[], metavar="KEY=W",
         help="weight of one GOF term in the joint objective, e.g. apm_phase=2 (repeatable)",
     )
     fit.add_argument("--out", required=True, help="FIT.json to write")
-    fit.add_argument("--plot", help="PNG of the fitted functions against the data")
+    fit.add_argument("--plot", help="PNG of the fitted functions against the data (default: none)")
     fit.set_defaults(handler=run_fit)
 
     gof = subparsers.add_parser("gof", help="goodness of fit of a parameter set")
     gof.add_argument("--model", required=True, help=model_help)
     gof.add_argument("--params", required=True, help="FIT.json (a 'parameters' map) or CSV")
-    gof.add_argument("--data", required=True, help="CSV: frequency_hz + stht/dpmi/apm columns")
-    gof.add_argument("--json", action="store_true", help="print JSON")
+    gof.add_argument("--data", required=True,
+                     help="CSV: frequency_hz (Hz) + stht/dpmi (N s/m)/apm (kg) columns")
+    gof.add_argument("--json", action="store_true", help="print JSON (default: a table)")
     gof.set_defaults(handler=run_gof)
 
     compare = subparsers.add_parser("compare", help="the Table 3.5 model comparison")
-    compare.add_argument("--direction", required=True, choices=("vertical", "fore-and-aft"))
-    compare.add_argument("--starts", type=int, default=8, help="starts of the fresh joint fit")
-    compare.add_argument("--seed", type=int, default=0)
-    compare.add_argument("--json", action="store_true", help="print JSON")
+    compare.add_argument("--direction", required=True, choices=("vertical", "fore-and-aft"),
+                         help="which Table 3.5 row block to reproduce")
+    compare.add_argument("--starts", type=int, default=8,
+                         help="starts of the fresh joint fit (default 8)")
+    compare.add_argument("--seed", type=int, default=0,
+                         help="seed of the joint fit's start points (default 0)")
+    compare.add_argument("--json", action="store_true", help="print JSON (default: a table)")
     compare.set_defaults(handler=run_compare)
 
     models = subparsers.add_parser("models", help="list the model library")

@@ -261,12 +261,12 @@ def headline_findings(results: dict) -> pd.DataFrame:
             lambda c=controller: f"saturated {saturated(c):.3f}",
             lambda c=controller, h=holds: h(saturated(c)))
     add("LQG: good at its design point, loses it when the occupant changes (55 -> 85 kg)",
-        "(issue 4's expectation; not in the thesis)", "loses > 6 dB at 6 Hz",
+        "(this workbench's robustness criterion; not in the thesis)", "loses > 6 dB at 6 Hz",
         lambda: f"{_fmt_db(tone(sp1, 'lqg', '6'))} -> "
                 f"{_fmt_db(tone('rig-mass-change', 'lqg', '6'))}",
         lambda: tone(sp1, "lqg", "6") - tone("rig-mass-change", "lqg", "6") > 6.0)
     at_least("fxlms-online keeps its attenuation when the occupant changes (55 -> 85 kg)",
-             "(issue 4's expectation)", 15, "rig-mass-change", "fxlms-online", "6")
+             "(this workbench's robustness criterion)", 15, "rig-mass-change", "fxlms-online", "6")
     fits = results["fitting"]["fits"]
     add("vertical 5-DOF model, mean GOF over the six curves", "84.6 % (averaged per-function fits)",
         ">= 90 % (joint fit)",

@@ -1,4 +1,4 @@
-"""The benchmark's scenario suite (names fixed by issue 4; thesis sections in each description).
+"""The benchmark's scenario suite (the thesis section of each in its description).
 
 A scenario gives the plant (and its options), the base excitation as tone segments (or a
 broadband band), the target frequencies per segment, the error sensor, the switch-on time and

@@ -1,6 +1,6 @@
 """Reproduction of thesis section 7.6: off-line and on-line identification of S(s), LMS vs FBLMS.
 
-Set-up (seed-notes): S(s) = 1.2 * 157^2 / (s^2 + 2 0.2 157 s + 157^2), zero-order-hold
+Set-up (thesis 7.6 and 7.8): S(s) = 1.2 * 157^2 / (s^2 + 2 0.2 157 s + 157^2), zero-order-hold
 sampled at 1 kHz; 256-tap models; white identification noise v of variance 1e-4 (the
 simulation value of the thesis); ``DURATION_S`` of data. Off-line the measured error is
 d = S v; on-line a 10 Hz tone is added to it, ``TONE_DB`` above the power of S v at the error

@@ -1,7 +1,7 @@
 """Linear stand-in of the seat for example recordings (until recordings of the rig twin exist).
 
 seat_pan = P(s) base_accel + S(s) u + sensor noise, with the thesis's simulation plants
-(seed-notes): P(s) = 75^2 / (s^2 + 2 0.35 75 s + 75^2) (base to seat pan) and
+(thesis 7.6 and 7.8): P(s) = 75^2 / (s^2 + 2 0.35 75 s + 75^2) (base to seat pan) and
 S(s) = 1.2 157^2 / (s^2 + 2 0.2 157 s + 157^2) (actuator command u to seat pan), simulated by
 scipy.signal.lsim with a zero-order hold at 1 kHz; white sensor noise of r.m.s.
 ``NOISE_FRACTION`` times the r.m.s. of the clean output.

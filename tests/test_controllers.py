@@ -123,7 +123,7 @@ def test_harmonics_mode_tracks_a_moving_fundamental_phase_continuously():
 
 
 def test_watchdog_nan_error_and_divergence_are_counted_and_output_stays_limited():
-    ctrl = design_controller("fxlms", path(S_TAPS), frequencies_hz=[6.0], force_limit_n=5.0,
+    ctrl = design_controller("fxlms", path(S_TAPS), frequencies_hz=[6.0], command_limit=5.0,
                              error_limit=50.0)
     assert math.isfinite(ctrl.step(math.nan)) and ctrl.watchdog_events == 1
     assert ctrl.step(1e9) == 0.0 and ctrl.watchdog_events == 2
@@ -148,7 +148,7 @@ def test_watchdog_nan_error_and_divergence_are_counted_and_output_stays_limited(
 def test_anti_windup_bounds_the_weights_of_a_saturated_notch():
     # the tone needs |u| ~ 0.8 but the actuator gives 0.2: without anti-windup the weights
     # grow to the weight limit (2.0) and the watchdog resets them over and over (21 events)
-    ctrl = design_controller("fxlms", path(S_TAPS), frequencies_hz=[6.0], force_limit_n=0.2)
+    ctrl = design_controller("fxlms", path(S_TAPS), frequencies_hz=[6.0], command_limit=0.2)
     n = 20000
     d = np.sin(2 * np.pi * 6 * np.arange(n) / FS)
     _, u = closed_loop(ctrl, d, S_TAPS)
@@ -278,14 +278,14 @@ def test_ffpi_cancels_a_single_tone_but_not_harmonics():
 
 
 def test_ffpi_table_6_2_and_bad_settings():
-    ctrl = design_controller("ffpi", path(S_TAPS), frequencies_hz=[4.0], ffpi_settings="table-6.2")
+    ctrl = design_controller("ffpi", path(S_TAPS), frequencies_hz=[4.0], settings="table-6.2")
     co = ctrl.config["coefficients"]
     assert (co["lead_lag"]["zero"], co["lead_lag"]["pole"], co["lead_lag"]["gain"]) == (
         0.995, 0.001, 3400.0)
     with pytest.raises(InputError, match="primary"):
         design_controller("ffpi", path(S_TAPS), frequencies_hz=[6.0])
     with pytest.raises(InputError, match=r"Table 6\.2 has no row"):
-        design_controller("ffpi", path(S_TAPS), frequencies_hz=[5.0], ffpi_settings="table-6.2")
+        design_controller("ffpi", path(S_TAPS), frequencies_hz=[5.0], settings="table-6.2")
 
 
 def test_broadband_fxlms_reduces_a_multitone_disturbance():

@@ -5,6 +5,7 @@ import pytest
 import scipy.signal
 
 from design import plants
+from design.plants import calibration, rig_twin_kernel, thesis_sim
 from fitting.errors import InputError
 from fitting.models import thesis_parameters
 
@@ -22,8 +23,8 @@ def _tone_gain(plant, f, which, n=4000):
 
 @pytest.mark.parametrize("which", ["primary", "secondary"])
 def test_thesis_sim_matches_freqs(which):
-    plant = plants.thesis_sim()
-    num, den = plants.thesis_sim_transfer_functions()[which]
+    plant = thesis_sim.thesis_sim()
+    num, den = thesis_sim.thesis_sim_transfer_functions()[which]
     for f in (2.0, 6.0, 12.0, 25.0):
         _, h = scipy.signal.freqs(num, den, worN=[2 * np.pi * f])
         # ZOH sampling adds a half-sample delay plus the one-sample read-out of the loop order
@@ -31,7 +32,7 @@ def test_thesis_sim_matches_freqs(which):
 
 
 def test_rig_twin_calibration_targets():
-    report = plants.calibration_report()
+    report = calibration.calibration_report()
     assert 10.0 <= report["empty_resonance_hz"] <= 14.0
     assert report["empty_peak_transmissibility"] > 2.0
     assert report["dummy_first_resonance_transmissibility_hz"] < 10.0
@@ -39,41 +40,41 @@ def test_rig_twin_calibration_targets():
 
 def test_rig_twin_mass_change_and_bad_inputs():
     params = thesis_parameters("gan2015-vertical")
-    plant = plants.rig_twin(occupant_parameters=params, mass_change=(1.0, 85.0, 0.5),
+    plant = plants.rig_twin.rig_twin(occupant_parameters=params, mass_change=(1.0, 85.0, 0.5),
                             measurement_noise=False)
     n = 3000
     t = np.arange(n) / 1000.0
     y = plant.simulate(np.sin(2 * np.pi * 6 * t), np.zeros(n))
     assert np.all(np.isfinite(y)) and y.shape == (n, 4)
     with pytest.raises(InputError):
-        plants.rig_twin(occupant_parameters=params, occupant_mass_kg=30.0)
+        plants.rig_twin.rig_twin(occupant_parameters=params, occupant_mass_kg=30.0)
     with pytest.raises(InputError):
         plants.build_plant("nope")
 
 
 def test_rig_twin_force_limit_counts_saturation():
-    plant = plants.rig_twin(occupant="dummy", measurement_noise=False)
+    plant = plants.rig_twin.rig_twin(occupant="dummy", measurement_noise=False)
     state = plant.new_state()
     y = np.zeros(4)
     for _ in range(50):
-        plants.rig_twin_kernel(state, plant.params, 0.0, 1e5, y)
-    assert plants.plant_counters(plant, state)["saturated_samples"] >= 49
+        rig_twin_kernel.rig_twin_kernel(state, plant.params, 0.0, 1e5, y)
+    assert plant.counters(state)["saturated_samples"] >= 49
 
 
 def test_write_recording(tmp_path):
     from sysid.timeseries import read_recording
 
-    plant = plants.thesis_sim()
+    plant = thesis_sim.thesis_sim()
     path = plant.write_recording(tmp_path / "rec.csv", np.ones(100), np.zeros(100))
     rec = read_recording(path)
     assert set(rec.channels) == {"base_accel", "command", "error"}
 
 
 def test_rig_twin_noise_is_seeded_gaussian():
-    plant = plants.rig_twin(occupant="dummy")
+    plant = plants.rig_twin.rig_twin(occupant="dummy")
     state = plant.new_state(5)
     i = plant.noise_state_index
-    draws = np.array([plants._gaussian_pair(state, i) for _ in range(20000)]).ravel()
+    draws = np.array([rig_twin_kernel._gaussian_pair(state, i) for _ in range(20000)]).ravel()
     assert abs(draws.mean()) < 0.03 and abs(draws.std() - 1.0) < 0.02
     assert abs(np.corrcoef(draws[:-1], draws[1:])[0, 1]) < 0.03
     n = 500

@@ -62,7 +62,8 @@ def design_controller(kind: str, secondary, primary=None, options=None, *,
     kind : a registered controller kind (:func:`kinds`).
     secondary, primary : identified paths (S: command -> error sensor, P: base -> error).
     options : the kind's options dataclass; or give its fields as keywords
-        (``frequencies_hz=[6.0]``, ``command_limit=2232.0``, ...).
+        (``frequencies_hz=[6.0]``, ``command_limit=2232.0``, ...; a keyword that is None is
+        the same as not given).
     units : ``command``, ``error`` and ``reference`` units for CONTROLLER.json.
     provenance : extra provenance fields (e.g. ``inputs``: the files designed from).
 
@@ -73,7 +74,8 @@ def design_controller(kind: str, secondary, primary=None, options=None, *,
     """
     spec = controller_kind(kind)
     if options is None:
-        options = make_options(spec, option_values, "options")
+        given = {k: v for k, v in option_values.items() if v is not None}
+        options = make_options(spec, given, "options")
     elif option_values:
         raise InputError("options: give an options object or option keywords, not both")
     elif not isinstance(options, spec.options):

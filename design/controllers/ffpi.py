@@ -22,10 +22,12 @@ Kind-specific ``state``: [2] x(n-1), [3] feedforward output y_ff(n-1), [4] integ
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 import scipy.signal
 
 from design.controllers import rules
@@ -41,18 +43,13 @@ from design.controllers.common import (
 )
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
 from fitting.errors import InputError
+from fitting.shipped import dataset_path
 from sysid.kernel_cache import cached_kernel
 
 CODE = 5  # kernel code of ffpi (params[0])
 
 FF_K, FF_TZ, FF_TP, FF_KP, FF_KI = 8, 9, 10, 11, 12
 ST_XPREV, ST_YFF, ST_INT = 2, 3, 4
-TABLE_6_2 = {  # f0 Hz: (Tz, Tp, K_ff, P, I) as printed
-    2.0: (0.98, 0.15, 9000.0, 10.0, 0.1),
-    4.0: (0.995, 0.001, 3400.0, 15.0, 0.1),
-    6.0: (0.993, 0.001, 1600.0, 10.0, 0.1),
-    8.0: (0.993, 0.001, 1700.0, 10.0, 0.1),
-}
 MAX_PHASE_RAD = math.radians(80.0)
 
 
@@ -98,6 +95,16 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
     return params, np.zeros(5), (ST_XPREV, ST_INT + 1)
 
 
+@functools.cache
+def table_6_2() -> dict[float, tuple[float, float, float, float, float]]:
+    """Thesis Table 6.2 as printed, from ``datasets/table_6_2_ffpi.csv``: for each design
+    frequency (Hz), the lead-lag zero and pole, the feedforward gain, P and I."""
+    table = pd.read_csv(dataset_path("table_6_2_ffpi.csv"))
+    return {float(r.frequency_hz): (float(r.lead_zero), float(r.lead_pole),
+                                    float(r.feedforward_gain), float(r.pi_p), float(r.pi_i))
+            for r in table.itertuples(index=False)}
+
+
 def lead_lag_for(target: complex, f0_hz: float, fs_hz: float) -> tuple[float, float, float]:
     """Return (K, Tz, Tp) of the bilinear (pre-warped) lead-lag with G_ff(f0) = ``target``."""
     sign = 1.0
@@ -138,9 +145,11 @@ def design_ffpi(secondary, primary, frequencies_hz, *, settings: str = "rule") -
     f = rules.check_frequencies(frequencies_hz, fs, "frequencies_hz")
     f0 = float(f[0])
     if settings == "table-6.2":
-        if f0 not in TABLE_6_2:
-            raise InputError(f"frequencies_hz: Table 6.2 has no row for {f0:g} Hz (2, 4, 6, 8)")
-        tz, tp, k, kp, ki = TABLE_6_2[f0]
+        rows = table_6_2()
+        if f0 not in rows:
+            printed = ", ".join(f"{f:g}" for f in rows)
+            raise InputError(f"frequencies_hz: Table 6.2 has no row for {f0:g} Hz ({printed})")
+        tz, tp, k, kp, ki = rows[f0]
         notes = {"rule": "thesis Table 6.2 (rig values as printed)"}
     elif settings == "rule":
         if primary is None:

@@ -329,6 +329,55 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
 
 
 # ----------------------------------------------------------------------------- design
+def _design_frequencies(frequencies_hz, harmonics, fundamental_hz, taps, fs):
+    """(design frequencies or None, the option they come from, number of sub-controllers)."""
+    if (frequencies_hz is None) == (harmonics is None):
+        raise InputError("frequencies_hz: give either frequencies or harmonics (exactly one)")
+    if frequencies_hz is not None:
+        design_f = rules.check_frequencies(frequencies_hz, fs, "frequencies_hz")
+        field = "frequencies_hz"
+    else:
+        h = np.atleast_1d(np.asarray(harmonics, dtype=float))
+        if h.size == 0 or not np.all(np.isfinite(h)) or np.any(h <= 0):
+            raise InputError("harmonics: harmonic numbers must be finite and > 0")
+        if fundamental_hz is not None:
+            design_f = rules.check_frequencies(h * float(fundamental_hz), fs, "harmonics")
+        else:
+            design_f = None
+        field = "harmonics"
+    if design_f is not None:
+        rules.check_gain(taps, fs, design_f, field)
+    m_count = design_f.size if design_f is not None else np.atleast_1d(harmonics).size
+    return design_f, m_count
+
+
+def _step_sizes(step_size, design_f, m_count, taps, fs, time_constant_s, peak2):
+    """(steps, normalised, rule text) by the default rule, a thesis table or the user's."""
+    if step_size is None:
+        alpha = rules.alpha_for_time_constant(time_constant_s, fs)
+        rule = ("normalised: mu_k = alpha / |S_hat(f_k)|^2, alpha = 2/(tau fs), "
+                f"tau = {time_constant_s:g} s")
+        return np.full(m_count, alpha), True, rule
+    if isinstance(step_size, str):
+        if design_f is None:
+            raise InputError("step_size: a thesis table needs fixed frequencies")
+        steps = rules.thesis_steps(step_size, design_f)
+        rule = f"thesis {step_size}"
+    else:
+        steps = np.atleast_1d(np.asarray(step_size, dtype=float))
+        rule = "absolute step sizes given by the user"
+    if design_f is None:
+        bound = 2.0 / peak2
+        if np.any(steps >= bound) or np.any(steps <= 0):
+            raise InputError(
+                f"step_size: above the eq. 7.21 stability bound 2/max|S_hat|^2 = {bound:.3g}"
+            )
+        steps = np.full(m_count, steps[0]) if steps.size == 1 else steps
+    else:
+        steps = rules.check_narrowband_steps(steps, taps, fs, design_f, "step_size")
+    return steps, False, rule
+
+
 def design_narrowband(
     secondary,
     frequencies_hz=None,
@@ -348,53 +397,11 @@ def design_narrowband(
     taps = np.asarray(secondary.taps, dtype=float)
     if taps.size == 0:
         raise InputError("secondary: the path has no taps")
-    if (frequencies_hz is None) == (harmonics is None):
-        raise InputError("frequencies_hz: give either frequencies or harmonics (exactly one)")
-    if frequencies_hz is not None:
-        design_f = rules.check_frequencies(frequencies_hz, fs, "frequencies_hz")
-        field = "frequencies_hz"
-    else:
-        h = np.atleast_1d(np.asarray(harmonics, dtype=float))
-        if h.size == 0 or not np.all(np.isfinite(h)) or np.any(h <= 0):
-            raise InputError("harmonics: harmonic numbers must be finite and > 0")
-        if fundamental_hz is not None:
-            design_f = rules.check_frequencies(h * float(fundamental_hz), fs, "harmonics")
-        else:
-            design_f = None
-        field = "harmonics"
-    if design_f is not None:
-        rules.check_gain(taps, fs, design_f, field)
-    m_count = design_f.size if design_f is not None else np.atleast_1d(harmonics).size
+    design_f, m_count = _design_frequencies(frequencies_hz, harmonics, fundamental_hz, taps, fs)
     grid = np.linspace(0.0, 0.5 * fs, 2049)
     peak2 = float(np.max(rules.secondary_gain(taps, fs, grid))) ** 2
-    if step_size is None:
-        alpha = rules.alpha_for_time_constant(time_constant_s, fs)
-        steps = np.full(m_count, alpha)
-        normalised = True
-        rule = (
-            "normalised: mu_k = alpha / |S_hat(f_k)|^2, alpha = 2/(tau fs), "
-            f"tau = {time_constant_s:g} s"
-        )
-    else:
-        if isinstance(step_size, str):
-            if design_f is None:
-                raise InputError("step_size: a thesis table needs fixed frequencies")
-            steps = rules.thesis_steps(step_size, design_f)
-            rule = f"thesis {step_size}"
-        else:
-            steps = np.atleast_1d(np.asarray(step_size, dtype=float))
-            rule = "absolute step sizes given by the user"
-        check_f = design_f if design_f is not None else grid[1:-1]
-        if design_f is None:
-            bound = 2.0 / peak2
-            if np.any(steps >= bound) or np.any(steps <= 0):
-                raise InputError(
-                    f"step_size: above the eq. 7.21 stability bound 2/max|S_hat|^2 = {bound:.3g}"
-                )
-            steps = np.full(m_count, steps[0]) if steps.size == 1 else steps
-        else:
-            steps = rules.check_narrowband_steps(steps, taps, fs, check_f, "step_size")
-        normalised = False
+    steps, normalised, rule = _step_sizes(step_size, design_f, m_count, taps, fs,
+                                          time_constant_s, peak2)
     coefficients = {
         "mode": "fixed" if frequencies_hz is not None else "harmonics",
         "step_normalized": normalised,
@@ -430,7 +437,7 @@ class NarrowbandOptions(DesignOptions):
     harmonics : harmonic numbers of a measured fundamental (``frequency_hz`` at run time).
     fundamental_hz : nominal fundamental (Hz) for checks until a measurement arrives.
     step_size : None (the rule of :mod:`rules`), a number or one per target (absolute mu,
-        checked against eq. 7.21), or a thesis table name (``rules.THESIS_STEP_SIZES``).
+        checked against eq. 7.21), or a thesis table name (``rules.thesis_step_sizes()``).
     time_constant_s : convergence time constant of the default rule (s).
     leakage : weight leakage per sample.
     """

@@ -181,7 +181,9 @@ def default_online_block(taps: np.ndarray, aux_noise_error_rms: float, noise_see
     FBLMS: mu0 = 0.003 (per block, the weight error of a bin decays by about 1 - mu0: a time
     constant of about 330 blocks, 43 s with 128 taps at 1 kHz; faster steps let the uncancelled
     vibration corrupt the estimate on the rig twin), power smoothing 0.9, error-power weight c = 10
-    (engineering notes: the bins that carry the uncancelled tones get a smaller step).
+    (the bins that carry the uncancelled tones get a smaller step; eq. 7.34 taken literally
+    normalises by the error power alone, which lets the step grow without bound as the model
+    converges and diverges).
     """
     energy = float(np.sum(np.asarray(taps) ** 2))
     return {

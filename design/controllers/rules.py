@@ -24,30 +24,30 @@ the S_hat at hand like any other absolute step.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
+import pandas as pd
 
 from design.controllers.common import response_at
 from fitting.errors import InputError
+from fitting.shipped import dataset_path
 
 DEFAULT_TIME_CONSTANT_S = 0.25
 NO_GAIN_FRACTION = 1e-3
 
-THESIS_STEP_SIZES: dict[str, dict[float, float]] = {
-    "table-7.1-offline": {4.0: 2e-4, 8.0: 1e-4, 12.0: 3e-5},
-    "table-7.1-online": {4.0: 1.3e-4, 8.0: 8e-5, 12.0: 5e-5},
-    "section-7.8.1": {6.0: 2e-4},
-    "section-8.2-sp1-offline": {6.0: 5e-3},
-    "section-8.2-sp1-online": {6.0: 1.6e-3},
-    "section-8.2-sp2-offline": {6.0: 1e-3},
-    "section-8.2-sp2-online": {6.0: 1.2e-3},
-    "table-8.1-offline": {4.0: 5e-3, 6.0: 5e-3, 8.0: 1e-4, 12.0: 2e-4},
-    "table-8.1-online": {4.0: 1.6e-3, 6.0: 1.4e-3, 8.0: 6e-4, 12.0: 1.8e-4},
-    "table-8.2": {3.0: 1.8e-3, 6.0: 8e-4, 9.0: 4e-4, 4.0: 1.4e-3, 8.0: 3.5e-4, 12.0: 1.2e-4,
-                  5.0: 1e-3, 10.0: 1e-4, 15.0: 4e-5},
-    "table-8.3": {4.0: 4e-3, 8.0: 3e-4, 12.0: 1e-4, 5.0: 1e-3, 10.0: 1e-4, 15.0: 1.5e-5,
-                  6.0: 1e-3, 18.0: 1e-5},
-}
-THESIS_IDENTIFICATION_STEP = {"table-7.1-online": 1e-1, "table-8.1-online": 8e-3}
+THESIS_STEP_SIZES_CSV = "thesis_step_sizes.csv"
+
+
+@functools.cache
+def thesis_step_sizes() -> dict[str, dict[float, float]]:
+    """The thesis's step sizes by table name and frequency (Hz), from the shipped
+    ``datasets/thesis_step_sizes.csv`` (Tables 7.1, 8.1-8.3 and sections 7.8.1, 8.2)."""
+    table = pd.read_csv(dataset_path(THESIS_STEP_SIZES_CSV))
+    out: dict[str, dict[float, float]] = {}
+    for row in table.itertuples(index=False):
+        out.setdefault(str(row.name), {})[float(row.frequency_hz)] = float(row.step_size)
+    return out
 
 
 def alpha_for_time_constant(time_constant_s: float, fs_hz: float) -> float:
@@ -127,10 +127,11 @@ def check_narrowband_steps(
 
 def thesis_steps(table: str, frequencies_hz) -> np.ndarray:
     """Return the thesis's step size for each frequency from table ``table`` (see module)."""
-    if table not in THESIS_STEP_SIZES:
-        names = ", ".join(THESIS_STEP_SIZES)
+    tables = thesis_step_sizes()
+    if table not in tables:
+        names = ", ".join(tables)
         raise InputError(f"step_size: unknown thesis table {table!r} (one of {names})")
-    entries = THESIS_STEP_SIZES[table]
+    entries = tables[table]
     out = []
     for f in np.atleast_1d(frequencies_hz):
         if float(f) not in entries:

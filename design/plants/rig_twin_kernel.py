@@ -105,19 +105,9 @@ def _gaussian_pair(pstate, i):
             return x * f, y * f
 
 
-@cached_kernel(fastmath=_FASTMATH)
-def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
-    """Advance rig-twin one sample; ``outputs_out`` = [seat_pan, pelvis, shoulder, head]."""
-    n = int(pparams[RP_N])
-    m = 3 + 2 * n
-    mz = m + N_INPUTS
-    iw = mz
-    ith = mz + 1
-    misc = mz + 2
-    i_f = m - 1
-    nsub = int(pparams[RP_NSUB])
-    dt = pparams[RP_DT] / nsub
-    count = pstate[misc + RX_COUNT]
+@cached_kernel(fastmath=_FASTMATH, inline="always")
+def _mass_factor(pparams, count):
+    """(fraction of the mass ramp done, current occupant mass factor) at sample ``count``."""
     start = pparams[RP_MC_START]
     ramp = pparams[RP_MC_RAMP]
     if count <= start:
@@ -126,13 +116,13 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
         frac = 1.0
     else:
         frac = (count - start) / ramp
-    scale = pparams[RP_SCALE0] + (pparams[RP_SCALE1] - pparams[RP_SCALE0]) * frac
-    drift = 1.0 + pparams[RP_DRIFT] * count * pparams[RP_DT]
-    if drift < 0.1:
-        drift = 0.1
-    fc = pparams[RP_FC] * drift
-    cv_extra = pparams[RP_CV] * (drift - 1.0)
-    # converter delay, then the drive's force limits (peak, thermal fold-back)
+    return frac, pparams[RP_SCALE0] + (pparams[RP_SCALE1] - pparams[RP_SCALE0]) * frac
+
+
+@cached_kernel(fastmath=_FASTMATH, inline="always")
+def _drive_force_demand(pstate, pparams, misc, ith, command):
+    """The converter's one-sample delay, then the drive's force limits (peak, thermal
+    fold-back to the continuous force); counts the samples at the limit."""
     demand = pstate[misc + RX_UPREV]
     pstate[misc + RX_UPREV] = command
     if not np.isfinite(demand):
@@ -146,21 +136,30 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
     elif demand < -limit:
         demand = -limit
         pstate[misc + RX_SAT] += 1.0
+    return demand
+
+
+@cached_kernel(fastmath=_FASTMATH, inline="always")
+def _substeps(pstate, pparams, m, frac, fc, cv_extra):
+    """Advance the linear part and the friction and thermal states over one sample
+    (``RP_NSUB`` exact ZOH steps with the non-linear force held); return (the non-linear
+    force on the pan at the last step, whether an end stop was touched)."""
+    mz = m + N_INPUTS
+    iw = mz
+    ith = mz + 1
+    xn = mz + 2 + RX_NMISC
+    i_f = m - 1
+    nsub = int(pparams[RP_NSUB])
+    dt = pparams[RP_DT] / nsub
     inv_delta = 1.0 / pparams[RP_DELTA]
     kstop = pparams[RP_KSTOP]
     cstop = pparams[RP_CSTOP]
     travel = pparams[RP_TRAVEL]
-    a0 = base_accel_m_s2
-    o_a = RP_ARRAYS
-    o_b = o_a + m * m
-    o_g0 = o_b + m * N_INPUTS
+    o_g0 = RP_ARRAYS + m * m + m * N_INPUTS
     o_g1 = o_g0 + m * mz
     # one set of sampled matrices outside a ramp (frac 0: before, frac 1: after)
     o_g = o_g1 if frac >= 1.0 else o_g0
     ramping = 0.0 < frac < 1.0
-    xn = misc + RX_NMISC
-    pstate[m] = a0
-    pstate[m + 1] = demand
     in_stop = False
     fnl = 0.0
     for _sub in range(nsub):
@@ -195,10 +194,15 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
         pstate[iw] = sgn + (pstate[iw] - sgn) * math.exp(-abs(v) * inv_delta * dt)
         fa = pstate[i_f]
         pstate[ith] += (fa * fa - pstate[ith]) * (dt / pparams[RP_TAUTH])
-    pstate[misc + RX_COUNT] = count + 1.0
-    if in_stop:
-        pstate[misc + RX_STOP] += 1.0
-    # absolute accelerations at the new state: rows of A x + B u (body rows / mass factor)
+    return fnl, in_stop
+
+
+@cached_kernel(fastmath=_FASTMATH, inline="always")
+def _sensors(pstate, pparams, n, m, misc, a0, fnl, scale, outputs_out):
+    """Absolute accelerations at the new state (rows of A x + B u, body rows divided by the
+    mass factor) through the anti-aliasing filters, plus noise and quantisation."""
+    o_a = RP_ARRAYS
+    o_b = o_a + m * m
     b0 = pparams[RP_AAF]
     b1 = pparams[RP_AAF + 1]
     b2 = pparams[RP_AAF + 2]
@@ -238,6 +242,28 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
         if q > 0.0:
             yv = q * np.floor(yv / q + 0.5)
         outputs_out[c] = yv
+
+
+@cached_kernel(fastmath=_FASTMATH)
+def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
+    """Advance rig-twin one sample; ``outputs_out`` = [seat_pan, pelvis, shoulder, head]."""
+    n = int(pparams[RP_N])
+    m = 3 + 2 * n
+    misc = m + N_INPUTS + 2
+    count = pstate[misc + RX_COUNT]
+    frac, scale = _mass_factor(pparams, count)
+    drift = 1.0 + pparams[RP_DRIFT] * count * pparams[RP_DT]
+    if drift < 0.1:
+        drift = 0.1
+    demand = _drive_force_demand(pstate, pparams, misc, m + N_INPUTS + 1, command)
+    pstate[m] = base_accel_m_s2
+    pstate[m + 1] = demand
+    fnl, in_stop = _substeps(pstate, pparams, m, frac, pparams[RP_FC] * drift,
+                             pparams[RP_CV] * (drift - 1.0))
+    pstate[misc + RX_COUNT] = count + 1.0
+    if in_stop:
+        pstate[misc + RX_STOP] += 1.0
+    _sensors(pstate, pparams, n, m, misc, base_accel_m_s2, fnl, scale, outputs_out)
 
 
 def rig_state_size(n_bodies: int) -> int:
