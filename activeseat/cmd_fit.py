@@ -13,8 +13,8 @@ from fitting.files import atomic_write_bytes, atomic_write_json, sha256_of_file
 from fitting.fit import fit_model
 from fitting.gof import gof_table, mean_gof
 from fitting.models import (
-    LIBRARY,
     check_parameters,
+    library,
     load_model,
     read_bounds_csv,
     read_parameter_values,
@@ -154,7 +154,7 @@ def run_compare(args: argparse.Namespace) -> int:
 
 def run_models(args: argparse.Namespace) -> int:
     """``activeseat models``: the library."""
-    for name in LIBRARY:
+    for name in library():
         spec = load_model(name)
         print(
             f"{name:22s} {spec.direction:13s} {len(spec.bodies)} DOF  "

@@ -27,6 +27,7 @@ from design.controllers import (
     SCHEMA_VERSION,
     Controller,
     design_controller,
+    kinds,
     plain,
 )
 from design.controllers.common import LAYOUT_VERSION
@@ -51,11 +52,11 @@ def schema() -> dict:
     a kind registered elsewhere is validated by its own ``coefficients_schema``.
     """
     document = json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
-    document["properties"]["controller"]["enum"] = list(CONTROLLER_KINDS)
+    document["properties"]["controller"]["enum"] = list(kinds())
     document["allOf"] = [
-        {"if": {"properties": {"controller": {"const": kind.name}}},
-         "then": {"properties": {"coefficients": kind.coefficients_schema}}}
-        for kind in CONTROLLER_KINDS.values()
+        {"if": {"properties": {"controller": {"const": name}}},
+         "then": {"properties": {"coefficients": CONTROLLER_KINDS[name].coefficients_schema}}}
+        for name in kinds()
     ]
     return document
 

@@ -17,7 +17,7 @@ from fitting.data import ResponseData, read_response_csv
 from fitting.errors import InputError
 from fitting.fit import FitResult, fit_model
 from fitting.gof import gof_table, mean_gof
-from fitting.models import LIBRARY, load_model, reference_gof, thesis_parameters
+from fitting.models import load_model, reference_gof, table_3_5_models, thesis_parameters
 from fitting.shipped import dataset_path
 
 TARGETS = {"vertical": "table_3_1_vertical.csv", "fore-and-aft": "table_3_2_fore_and_aft.csv"}
@@ -40,10 +40,8 @@ def compare_models(
     """
     data = target_data(direction)
     rows = []
-    for name in LIBRARY:
+    for name in table_3_5_models(direction):
         spec = load_model(name)
-        if spec.direction != direction:
-            continue
         parameters = thesis_parameters(name)
         ours = gof_table(spec, parameters, data)
         rows.append(

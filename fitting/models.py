@@ -37,15 +37,6 @@ from fitting.shipped import datasets_dir
 from fitting.units import GRAVITY_M_S2
 
 BASES = ("seat", "backrest")
-#: Library model names (each a TOML file in ``datasets/models/``).
-LIBRARY = (
-    "gan2015-vertical",
-    "gan2015-fore-and-aft",
-    "wan-schimmels",
-    "boileau-rakheja",
-    "stein",
-    "qiu-griffin",
-)
 
 Term = str | float | tuple[str, ...]
 
@@ -137,6 +128,19 @@ class MechanicalSystem:
 
 def _models_dir() -> Path:
     return datasets_dir() / "models"
+
+
+def library() -> tuple[str, ...]:
+    """Names of the library models: every ``datasets/models/*.toml`` except the ``example-*``
+    files (which document the format), sorted. A new body model is one TOML file there."""
+    return tuple(sorted(p.stem for p in _models_dir().glob("*.toml")
+                        if not p.stem.startswith("example-")))
+
+
+def table_3_5_models(direction: str) -> tuple[str, ...]:
+    """The library models of Table 3.5's ``direction`` block, in the table's order."""
+    frame = pd.read_csv(datasets_dir() / "table_3_5_gof.csv")
+    return tuple(frame.loc[frame["direction"] == direction, "model"])
 
 
 def read_bounds_csv(path: str | os.PathLike) -> dict[str, Bound]:
@@ -240,15 +244,15 @@ def _names_of(term: Term) -> tuple[str, ...]:
 
 
 def load_model(name_or_path: str | os.PathLike) -> ModelSpec:
-    """Load a library model by name (see :data:`LIBRARY`) or a model TOML file."""
+    """Load a library model by name (see :func:`library`) or a model TOML file."""
     text = str(name_or_path)
-    if text in LIBRARY:
+    if text in library():
         path = _models_dir() / f"{text}.toml"
     elif text.lower().endswith(".toml"):
         path = Path(text)
     else:
         raise InputError(
-            f"unknown model {text!r} (library: {', '.join(LIBRARY)}; or give a .toml file)"
+            f"unknown model {text!r} (library: {', '.join(library())}; or give a .toml file)"
         )
     try:
         raw = tomllib.loads(read_text(path))

@@ -9,12 +9,13 @@ from fitting.data import GOF_KEYS
 from fitting.fit import _response_real
 from fitting.gof import aligned_phase_deg, gof, gof_table
 from fitting.models import (
-    LIBRARY,
     assemble,
     frequency_response,
+    library,
     load_model,
     mechanical_system,
     reference_gof,
+    table_3_5_models,
     thesis_parameters,
 )
 
@@ -40,8 +41,10 @@ def test_vertical_comparison_models_reproduce_table_3_5(name):
         assert abs(table[key] - value) <= 0.002, key
 
 
-def test_library_loads_and_every_model_has_published_parameters():
-    for name in LIBRARY:
+def test_library_loads_and_every_table_3_5_model_has_published_parameters():
+    assert set(library()) >= {"gan2015-vertical", "gan2015-fore-and-aft", "wan-schimmels",
+                              "boileau-rakheja", "stein", "qiu-griffin"}
+    for name in (*table_3_5_models("vertical"), *table_3_5_models("fore-and-aft")):
         spec = load_model(name)
         assert set(thesis_parameters(name)) == set(spec.parameter_names)
 
@@ -73,7 +76,7 @@ def test_apparent_mass_is_impedance_over_jw_and_tends_to_total_mass():
     assert r["stht"][0] == pytest.approx(1.0, rel=1e-3)
 
 
-@pytest.mark.parametrize("name", LIBRARY)
+@pytest.mark.parametrize("name", library())
 def test_casadi_response_equals_numpy_response(name):
     spec = load_model(name)
     p = thesis_parameters(name)

@@ -40,8 +40,8 @@ SCHEMA_VERSION = 1
 
 
 def kinds() -> tuple[str, ...]:
-    """Names of the registered controller kinds, in registration order."""
-    return tuple(CONTROLLER_KINDS)
+    """Names of the registered controller kinds, in the order of their codes."""
+    return tuple(sorted(CONTROLLER_KINDS, key=lambda name: CONTROLLER_KINDS[name].code))
 
 
 def tool_version() -> str:

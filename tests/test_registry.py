@@ -1,0 +1,69 @@
+"""The registries are the one source of the controller kinds and plants: the compiled dispatch,
+the shipped schema file and the command line agree with them."""
+
+import argparse
+import json
+
+import numpy as np
+
+from activeseat.cli import build_parser
+from design.benchmark import controller_names, design_for
+from design.controllers import CONTROLLER_KINDS, kinds
+from design.controllers.kernel import BUILTIN_CODES, controller_kernel
+from design.export import SCHEMA_PATH, schema
+from design.plants import PLANT_KINDS, build_plant
+from design.plants.kernel import BUILTIN_CODES as PLANT_CODES
+from design.plants.kernel import open_loop
+
+
+def _subparser(name: str) -> argparse.ArgumentParser:
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices[name]
+
+
+def test_every_builtin_kind_is_dispatched_to_its_own_kernel():
+    assert sorted(BUILTIN_CODES) == sorted(k.code for k in CONTROLLER_KINDS.values())
+    rng = np.random.default_rng(0)
+    error = 0.1 * rng.standard_normal(400)
+    reference = rng.standard_normal(400)
+    for name, kind in CONTROLLER_KINDS.items():
+        scenario = "sim-harmonics-4-8-12"
+        a = design_for(scenario, name, 0, 1.0)
+        b = design_for(scenario, name, 0, 1.0)
+        assert int(a.params[0]) == kind.code
+        fundamental = np.full(400, 4.0)
+        via_dispatch = [controller_kernel(a.state, a.params, e, r, f)
+                        for e, r, f in zip(error, reference, fundamental, strict=True)]
+        own = [kind.kernel(b.state, b.params, e, r, f)
+               for e, r, f in zip(error, reference, fundamental, strict=True)]
+        assert np.any(np.asarray(own) != 0.0), name
+        np.testing.assert_array_equal(via_dispatch, own)
+
+
+def test_every_builtin_plant_is_dispatched_to_its_own_kernel():
+    rng = np.random.default_rng(1)
+    base, command = rng.standard_normal(300), rng.standard_normal(300)
+    codes = []
+    for name in PLANT_KINDS:
+        plant = build_plant(name)
+        codes.append(plant.code)
+        compiled = open_loop(plant, plant.new_state(3), base, command)
+        state = plant.new_state(3)
+        y = np.zeros(len(plant.sensor_names))
+        own = []
+        for b, u in zip(base, command, strict=True):
+            own.append(y.copy())
+            plant.kernel(state, plant.params, b, u, y)
+        np.testing.assert_array_equal(compiled, np.asarray(own))
+    assert sorted(codes) == sorted(PLANT_CODES)
+
+
+def test_schema_file_command_line_and_benchmark_follow_the_registry():
+    shipped = json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+    built = schema()
+    assert shipped["properties"]["controller"]["enum"] == list(kinds())
+    assert shipped["allOf"] == built["allOf"]
+    assert set(controller_names()) == set(CONTROLLER_KINDS)
+    design = next(a for a in _subparser("design")._actions if a.dest == "controller")
+    assert tuple(design.choices) == kinds()
