@@ -5,11 +5,12 @@ Two estimators, chosen by the excitation:
 - **Periodic** (a period given, or detected in the input): the record is cut into P whole
   periods of N samples, the first (transient) period is discarded, and so is each following
   one whose outputs still change markedly to the next (a lightly damped mode's transient can
-  outlast one period; ``_transient_periods``); the DFTs of the others are averaged: U = mean U_m, Y = mean Y_m, H = Y / U. The noise (co)variances of the means are
-  the spread over the periods divided by their number, and the variance of H follows to first
+  outlast one period; ``_transient_periods``); the DFTs of the others are averaged:
+  U = mean U_m, Y = mean Y_m, H = Y / U. The noise (co)variances of the means are the spread
+  over the periods divided by their number, and the variance of H follows to first
   order (Pintelon and Schoukens, *System Identification*, 2nd ed. 2012, section 2.4):
   var H = |H|^2 (var Y / |Y|^2 + var U / |U|^2 - 2 Re(cov(Y, U) / (Y conj U))).
-  Only excited lines (input power at least ``EXCITED_DB`` below the strongest line and 10 times
+  Only excited lines (input power at most ``EXCITED_DB`` below the strongest line and 10 times
   its own noise variance) are kept. No Welch segment is involved, so there is no leakage.
 - **Welch** (random excitation): H1 of ``sysid.spectra.frf_estimates`` with the variance
   |H1|^2 (1 - gamma^2) / (n_d gamma^2) (Bendat and Piersol, *Random Data*, eq. 9.90), n_d the
@@ -70,8 +71,8 @@ def detect_period(u: np.ndarray) -> int | None:
     """Period of ``u`` in samples, or None if it is not periodic (3 periods at least).
 
     The candidate is the local maximum of the normalised autocorrelation that follows the first
-    lag where it reaches 0.8 of its largest non-zero-lag value; it is accepted when ``periodicity_mismatch`` is below
-    ``PERIODIC_MISMATCH``.
+    lag where it reaches 0.8 of its largest non-zero-lag value; it is accepted when
+    ``periodicity_mismatch`` is below ``PERIODIC_MISMATCH``.
     """
     x = np.asarray(u, float) - np.mean(u)
     n = x.size
@@ -198,7 +199,8 @@ def periodic_frf(u, y, fs_hz: float, period: int, band_hz=None, where: str = "re
                               - 2 * np.real(cov_yu[:, keep] / (y_mean[:, keep]
                                                                 * np.conj(u_mean[keep]))))
     settings = {"period_s": period / fs_hz, "period_samples": period, "periods_total": total,
-                "transient_periods": settled, "periods_used": [int(i) for i in index], "lines": int(np.count_nonzero(keep))}
+                "transient_periods": settled, "periods_used": [int(i) for i in index],
+                "lines": int(np.count_nonzero(keep))}
     return MeasuredFrf(f[keep], h, np.maximum(var_h, np.finfo(float).tiny), band, source,
                        "periodic", settings)
 

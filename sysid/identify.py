@@ -13,8 +13,9 @@ from fitting.errors import InputError
 from sysid import adaptive, fir, modal
 from sysid.paths import PathModel
 from sysid.timeseries import Recording
+from sysid.units import ratio_unit
 
-METHODS = ("fir", "fir-regularized", "modal", "lms", "fblms")
+METHODS = ("fir", "fir-regularized", "modal", "modal-oe", "lms", "fblms")
 DEFAULT_TAPS = 256
 IDENTIFICATION_FRACTION = 0.7
 
@@ -22,28 +23,49 @@ IDENTIFICATION_FRACTION = 0.7
 def identify_path(
     recording: Recording,
     input_channel: str,
-    output_channel: str,
+    output_channel: str | list[str],
     method: str,
     taps: int | None = None,
-    modes: int = 2,
+    modes: int | None = None,
     step: float | None = None,
+    *,
+    band_hz: tuple[float, float] | None = None,
+    period_s: float | None = None,
+    segment_s: float | None = None,
+    validation: Recording | None = None,
 ) -> PathModel:
     """Identify the path ``input_channel`` -> ``output_channel`` of a recording.
 
     Parameters
     ----------
     recording : Recording
-        The measured time series (``sysid.timeseries.read_recording``).
-    input_channel, output_channel : str
-        Channel names, e.g. ``"command"`` and ``"seat_pan"``.
+        The measured time series (``sysid.lab_files.read_measurement``).
+    input_channel : str
+        Input channel name, e.g. ``"command"``.
+    output_channel : str or list of str
+        Output channel(s); several (a list or ``"a,b,c"``) only with ``modal``, which fits one
+        set of poles to all of them.
     method : str
-        One of ``fir``, ``fir-regularized`` (TC kernel), ``modal`` (CasADi), ``lms``, ``fblms``.
+        ``fir``, ``fir-regularized`` (TC kernel), ``modal`` (lightly damped structures: band
+        and excitation aware FRF, LSCF, CasADi refinement; ``sysid.modal_frf``), ``modal-oe``
+        (few well-damped modes with ZOH and delay, refined on the time-domain output error;
+        ``sysid.modal``), ``lms``, ``fblms``.
     taps : int, optional
         FIR length (default 256; modal: from the fitted decay).
-    modes : int
-        Number of second-order modes of the modal model.
+    modes : int, optional
+        Number of modes (``modal``: default chosen by the stabilisation diagram;
+        ``modal-oe``: default 2).
     step : float, optional
         lms: normalised step mu_bar (default 0.05); fblms: mu0 (default 0.1).
+    band_hz : (float, float), optional
+        ``modal``: band to fit, Hz (default the excited band).
+    period_s : float, optional
+        ``modal``: excitation period, s (default detected).
+    segment_s : float, optional
+        ``modal`` with random excitation: Welch segment, s.
+    validation : Recording, optional
+        ``modal``: another record for the held-out validation (default: the last 30 % of the
+        periods, or of the samples).
 
     Returns
     -------
@@ -52,10 +74,24 @@ def identify_path(
     """
     if method not in METHODS:
         raise InputError(f"--method: unknown method {method!r} (one of {', '.join(METHODS)})")
+    outputs = (output_channel.split(",") if isinstance(output_channel, str)
+               else list(output_channel))
+    outputs = [o.strip() for o in outputs if o.strip()]
+    if not outputs:
+        raise InputError("--output: no channel named")
+    if method == "modal":
+        from sysid.modal_path import identify_modal_path
+
+        return identify_modal_path(recording, input_channel, outputs, taps, modes,
+                                   band_hz=band_hz, period_s=period_s, segment_s=segment_s,
+                                   validation=validation)
+    if len(outputs) > 1:
+        raise InputError(f"--output: several outputs need --method modal, not {method}")
+    output_channel = outputs[0]
     u, y = recording.channel(input_channel), recording.channel(output_channel)
     if taps is not None and taps < 1:
         raise InputError(f"--taps must be at least 1, got {taps}")
-    if method != "modal":
+    if method != "modal-oe":
         taps = taps or DEFAULT_TAPS
         if u.size < 2 * taps:
             raise InputError(
@@ -72,7 +108,8 @@ def identify_path(
     elif method == "fblms":
         w = adaptive.fblms_identify(u[:split], y[:split], taps, step or 0.1).taps
     else:
-        result = modal.identify_modal(u, y, recording.fs_hz, modes, n_taps=taps)
+        result = modal.identify_modal(u, y, recording.fs_hz, modes or 2, n_taps=taps,
+                                      band_hz=band_hz)
         w, kind, delay_s = result.taps, "modal", result.delay_s
         mode_table = {
             "frequency_hz": result.frequency_hz.tolist(),
@@ -81,4 +118,15 @@ def identify_path(
         }
     fit = fir.fit_percent(y[split:], signal.lfilter(w, 1.0, u)[split:])
     return PathModel(kind, recording.fs_hz, input_channel, output_channel, np.asarray(w),
-                     mode_table, delay_s, fit, method=method)
+                     mode_table, delay_s, fit, method=method, outputs=(output_channel,),
+                     units=_units(recording, input_channel, [output_channel]))
+
+
+def _units(recording: Recording, input_channel: str, outputs: list[str]) -> dict:
+    """PATH.json ``units``: the channels' units and the gain's (empty if none are known)."""
+    units = recording.units
+    if not any(units.get(c) for c in (input_channel, *outputs)):
+        return {}
+    return {"input": units.get(input_channel, ""),
+            "outputs": {o: units.get(o, "") for o in outputs},
+            "gain": ratio_unit(units.get(outputs[0], ""), units.get(input_channel, ""))}

@@ -7,13 +7,24 @@ taps[0] multiplies the current input sample), ``modes`` (modal only: ``frequency
 sum_k gain_k w_k^2 / (s^2 + 2 damping_k w_k s + w_k^2) e^{-s delay_s} with w_k = 2 pi f_k,
 sampled through a zero-order hold), ``delay_s``, ``fit_percent`` (held-out output fit,
 100 (1 - ||y - y_hat|| / ||y - mean y||)) and ``data`` (``path``, ``sha256`` of the recording).
+
+Keys added by the modal identification of lightly damped structures (``sysid.modal_frf``;
+readers that do not know them keep working): ``model_form`` ("pole-residue": the continuous
+model is then sum_k r_k / (s - lambda_k) + conj, plus residual terms, see ``sysid.modal_frf``,
+and ``gain`` is each mode's term at s = 0), ``outputs`` (all outputs fitted with common poles;
+``output``, ``taps``, ``gain`` and ``fit_percent`` are those of the first), ``taps_by_output``,
+``units`` (``input``, ``outputs`` name -> unit, ``gain`` of ``output``), ``band_hz``,
+``estimation`` (FRF estimator and settings), ``validation`` (per output, ``sysid.validation``),
+and in ``modes``: ``frequency_std_hz``, ``damping_std`` (standard uncertainties),
+``gain_by_output``, ``residue_re_by_output``, ``residue_im_by_output`` (name -> list per mode),
+``residual_high_by_output`` and ``residual_low_by_output`` (name -> number).
 """
 
 from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +51,13 @@ class PathModel:
     sha256: str = ""
     method: str = ""
     data_path: str = ""
+    outputs: tuple[str, ...] = ()
+    units: dict = field(default_factory=dict)
+    band_hz: tuple[float, float] | None = None
+    estimation: dict = field(default_factory=dict)
+    validation: list = field(default_factory=list)
+    taps_by_output: dict = field(default_factory=dict)
+    model_form: str = ""
 
 
 def validate_path_model(model: PathModel, where: str = "path model") -> None:
@@ -74,6 +92,15 @@ def validate_path_model(model: PathModel, where: str = "path model") -> None:
             raise InputError(f"{where}: modes.damping must be finite and positive")
         if not np.all(np.isfinite(g)):
             raise InputError(f"{where}: modes.gain must be finite")
+        for key in ("frequency_std_hz", "damping_std"):
+            if key in modes:
+                try:
+                    extra = np.asarray(modes[key], dtype=float).ravel()
+                except (TypeError, ValueError):
+                    raise InputError(f"{where}: modes.{key} must be a list of numbers") from None
+                if extra.size != f.size or not np.all(np.isfinite(extra) & (extra >= 0)):
+                    raise InputError(f"{where}: modes.{key} must hold {f.size} finite numbers"
+                                     " >= 0")
 
 
 def save_path(
@@ -96,6 +123,12 @@ def save_path(
     }
     if model.kind == "modal":
         payload["modes"] = {k: [float(v) for v in model.modes[k]] for k in MODE_KEYS}
+        payload["modes"].update({k: v for k, v in model.modes.items() if k not in MODE_KEYS})
+    optional = {"model_form": model.model_form, "outputs": list(model.outputs),
+                "taps_by_output": model.taps_by_output, "units": model.units,
+                "band_hz": list(model.band_hz) if model.band_hz else None,
+                "estimation": model.estimation, "validation": model.validation}
+    payload.update({k: v for k, v in optional.items() if v})
     return atomic_write_json(path, payload)
 
 
@@ -127,6 +160,13 @@ def load_path(path: str | os.PathLike) -> PathModel:
         sha256=str(data.get("sha256", "")),
         method=str(payload.get("method", payload["kind"])),
         data_path=str(data.get("path", "")),
+        outputs=tuple(payload.get("outputs") or (str(payload["output"]),)),
+        units=payload.get("units") or {},
+        band_hz=tuple(payload["band_hz"]) if payload.get("band_hz") else None,
+        estimation=payload.get("estimation") or {},
+        validation=payload.get("validation") or [],
+        taps_by_output=payload.get("taps_by_output") or {},
+        model_form=str(payload.get("model_form", "")),
     )
     validate_path_model(model, name)
     return model

@@ -1,0 +1,164 @@
+"""The ``modal`` method of ``identify``: a PATH.json from a recording of a lightly damped path.
+
+The FRFs of the input to every output are measured on the excited band (``sysid.frf``), the
+modes identified with common poles (``sysid.modal_frf``), and the model validated on data it
+was not fitted to (``sysid.validation``): another record when one is given, else the last 30 %
+of the steady periods (periodic excitation, at least one) or of the samples (random
+excitation). FRF files (UFF 58) are identified directly, without validation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fitting.errors import InputError
+from sysid import modal
+from sysid.frf import MeasuredFrf, measured_frf
+from sysid.modal_frf import ModalIdentification, identify_modes
+from sysid.paths import PathModel
+from sysid.timeseries import Recording
+from sysid.units import ratio_unit
+from sysid.validation import periodic_validation, time_validation
+
+HOLDOUT_FRACTION = 0.3
+
+
+def _taps(ident: ModalIdentification, fs_hz: float, taps: int | None, limit: int) -> np.ndarray:
+    m = ident.model
+    n = taps or modal.taps_needed(m.frequency_hz, m.damping, 0.0, fs_hz)
+    return m.taps(fs_hz, min(n, limit) if taps is None else n)
+
+
+def _path_model(ident: ModalIdentification, frf: MeasuredFrf, fs_hz: float, input_channel,
+                outputs, taps, units, checks, data_path, limit) -> PathModel:
+    m = ident.model
+    fir_taps = _taps(ident, fs_hz, taps, limit)
+    gains = m.static_gains()
+    modes = {
+        "frequency_hz": m.frequency_hz.tolist(),
+        "damping": m.damping.tolist(),
+        "gain": gains[0].tolist(),
+        "frequency_std_hz": ident.frequency_std_hz.tolist(),
+        "damping_std": ident.damping_std.tolist(),
+        "gain_by_output": {o: gains[i].tolist() for i, o in enumerate(outputs)},
+        "residue_re_by_output": {o: m.residues[i].real.tolist() for i, o in enumerate(outputs)},
+        "residue_im_by_output": {o: m.residues[i].imag.tolist() for i, o in enumerate(outputs)},
+        "residual_high_by_output": {o: float(m.high[i]) for i, o in enumerate(outputs)},
+        "residual_low_by_output": {o: float(m.low[i]) for i, o in enumerate(outputs)},
+        "stable_share": ident.choice.share.tolist(),
+    }
+    estimation = {"estimator": frf.estimator, "band_source": frf.band_source,
+                  "lines": int(frf.frequency_hz.size), "cost_per_dof": ident.cost_per_dof,
+                  "max_order": int(ident.diagram.orders[-1]), "modes_dropped": ident.dropped,
+                  **{k: v for k, v in frf.settings.items() if k != "lines"}}
+    fit = checks[0].fit_percent if checks else float("nan")
+    return PathModel(
+        "modal", fs_hz, input_channel, outputs[0], fir_taps[0], modes, 0.0, fit,
+        method="modal", data_path=data_path, outputs=tuple(outputs), units=units,
+        band_hz=frf.band_hz, estimation=estimation,
+        validation=[c.summary() for c in checks],
+        taps_by_output={o: fir_taps[i] for i, o in enumerate(outputs)} if len(outputs) > 1
+        else {},
+        model_form="pole-residue")
+
+
+def _units(units_of: dict, input_channel: str, outputs) -> dict:
+    return {"input": units_of.get(input_channel, ""),
+            "outputs": {o: units_of.get(o, "") for o in outputs},
+            "gain": ratio_unit(units_of.get(outputs[0], ""), units_of.get(input_channel, ""))}
+
+
+def identify_modal_path(recording: Recording, input_channel: str, outputs: list[str],
+                        taps: int | None = None, modes: int | None = None, *,
+                        band_hz=None, period_s=None, segment_s=None,
+                        validation: Recording | None = None) -> PathModel:
+    """Common-pole modal path from ``input_channel`` to ``outputs`` (module docstring).
+
+    Arguments as ``sysid.identify.identify_path``; ``validation`` is another recording with
+    the same channels and rate.
+    """
+    other = validation
+    where = recording.path or "recording"
+    u = recording.channel(input_channel)
+    y = np.array([recording.channel(o) for o in outputs])
+    fs = recording.fs_hz
+    full = measured_frf(u, y, fs, band_hz, period_s, segment_s, where)
+    periodic = full.estimator == "periodic"
+    if other is not None:
+        if abs(other.fs_hz - fs) > 1e-9 * fs:
+            raise InputError(f"{other.path}: sampled at {other.fs_hz:g} Hz, the identification"
+                             f" record {where} at {fs:g} Hz")
+        estimate = full
+    elif periodic:
+        steady = len(full.settings["periods_used"])
+        held = max(1, round(HOLDOUT_FRACTION * steady))
+        if steady - held < 2:
+            raise InputError(f"{where}: {steady} steady periods are too few to hold some out"
+                             " (give --validation-data, or record more periods)")
+        estimate = measured_frf(u, y, fs, full.band_hz, full.settings["period_s"], None, where,
+                                periods=slice(0, steady - held))
+    else:
+        split = round((1 - HOLDOUT_FRACTION) * u.size)
+        estimate = measured_frf(u[:split], y[:, :split], fs, full.band_hz, None, segment_s,
+                                where)
+    estimate = MeasuredFrf(estimate.frequency_hz, estimate.h, estimate.variance,
+                           estimate.band_hz, full.band_source, estimate.estimator,
+                           estimate.settings)
+    ident = identify_modes(estimate, modes)
+    limit = modal.MAX_TAPS
+    taps_all = _taps(ident, fs, taps, limit)
+    response = ident.model.frequency_response
+    if other is not None:
+        uv = other.channel(input_channel)
+        yv = np.array([other.channel(o) for o in outputs])
+        period = full.settings.get("period_samples") if periodic else None
+        if period and uv.size % period == 0 and uv.size // period >= 2:
+            checks = periodic_validation(outputs, uv[period:], yv[:, period:], fs,
+                                                    period, response, full.band_hz)
+        else:
+            checks = time_validation(outputs, uv, yv, fs, taps_all, full.band_hz,
+                                                round((1 - HOLDOUT_FRACTION) * uv.size))
+    elif periodic:
+        period = full.settings["period_samples"]
+        start = full.settings.get("leading_samples_dropped", 0)
+        first_held = full.settings["periods_used"][steady - held]
+        a = start + first_held * period
+        checks = periodic_validation(outputs, u[a:], y[:, a:], fs, period, response,
+                                                full.band_hz)
+    else:
+        checks = time_validation(outputs, u, y, fs, taps_all, full.band_hz,
+                                            round((1 - HOLDOUT_FRACTION) * u.size))
+    units = _units(recording.units, input_channel, outputs)
+    return _path_model(ident, estimate, fs, input_channel, outputs, taps, units, checks,
+                       recording.path, limit)
+
+
+def identify_frf_path(frf_file, modes: int | None = None, band_hz=None, fs_hz: float = 0.0,
+                      taps: int | None = None) -> PathModel:
+    """Modal path from FRFs read from a file (``sysid.lab_files.FrfFile``), not validated.
+
+    Without noise variances every value gets the same weight (unweighted LSCF and
+    refinement); the uncertainties are then scaled by the fit's residual. ``fs_hz`` (Hz) is the
+    rate for the FIR taps, default 2.5 times the highest frequency of the file.
+    """
+    f = frf_file.frequency_hz
+    keep = f > 0
+    if band_hz is not None:
+        from sysid.frf import check_band
+
+        band = check_band(band_hz, 2 * f.max() + 1e-9, frf_file.path)
+        keep &= (f >= band[0]) & (f <= band[1])
+    else:
+        band = (float(f[keep].min()), float(f[keep].max()))
+    if np.count_nonzero(keep) < 8:
+        raise InputError(f"{frf_file.path}: fewer than 8 FRF lines in the band")
+    h = frf_file.h[:, keep]
+    std = np.repeat(np.sqrt(np.mean(np.abs(h) ** 2, axis=1, keepdims=True)), h.shape[1], axis=1)
+    frf = MeasuredFrf(f[keep], h, std**2, band, "given" if band_hz else "file", "file",
+                      {"file": frf_file.path})
+    ident = identify_modes(frf, modes)
+    fs = fs_hz or float(f"{2.5 * f.max():.9g}")
+    outputs = list(frf_file.outputs)
+    units = {"input": "", "outputs": frf_file.units, "gain": frf_file.units[outputs[0]]}
+    return _path_model(ident, frf, fs, frf_file.input or "input", outputs, taps, units, [],
+                       frf_file.path, modal.MAX_TAPS)
