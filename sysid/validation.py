@@ -134,7 +134,8 @@ def time_validation(names, u, y, fs_hz, taps, band_hz, start):
 
 
 def frf_plot_png(f_hz, h, std, model_h, names, band_hz, title: str) -> bytes:
-    """Measured (with +-2 std) vs model FRF per output, magnitude and phase, band shaded."""
+    """Measured FRF (with +-2 std) and, unless ``model_h`` is None, the model's, per output;
+    magnitude and phase, the band shaded."""
     import io
 
     import matplotlib
@@ -148,9 +149,11 @@ def frf_plot_png(f_hz, h, std, model_h, names, band_hz, title: str) -> bytes:
         ax[0].semilogy(f_hz, np.abs(h[o]), ".", ms=3, color=color, label=f"{name} measured")
         ax[0].fill_between(f_hz, np.maximum(np.abs(h[o]) - 2 * std[o], 1e-300),
                            np.abs(h[o]) + 2 * std[o], color=color, alpha=0.15, lw=0)
-        ax[0].semilogy(f_hz, np.abs(model_h[o]), "-", lw=1, color=color, label=f"{name} model")
         ax[1].plot(f_hz, np.degrees(np.angle(h[o])), ".", ms=3, color=color)
-        ax[1].plot(f_hz, np.degrees(np.angle(model_h[o])), "-", lw=1, color=color)
+        if model_h is not None:
+            ax[0].semilogy(f_hz, np.abs(model_h[o]), "-", lw=1, color=color,
+                           label=f"{name} model")
+            ax[1].plot(f_hz, np.degrees(np.angle(model_h[o])), "-", lw=1, color=color)
     for a in ax:
         a.axvspan(*band_hz, color="0.9", zorder=-1)
     ax[0].set_ylabel("|H|")
