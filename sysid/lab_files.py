@@ -302,7 +302,9 @@ def write_frf_uff58(path: str | os.PathLike, frequency_hz, h, input_name: str, o
             abscissa_spacing=1 if even else 0, abscissa_min=float(f[0]),
             abscissa_inc=float(steps[0]) if even else 0.0, abscissa_spec_data_type=18,
             abscissa_axis_units_lab="Hz", ordinate_spec_data_type=4,
-            ordinate_axis_units_lab=units.get(name, ""), data=h[o], x=f))
+            ordinate_axis_units_lab=units.get(name, ""), orddenom_spec_data_type=0,
+            orddenom_axis_units_lab="", z_axis_spec_data_type=0, z_axis_axis_units_lab="",
+            data=h[o], x=f))
     with tempfile.TemporaryDirectory() as folder:
         scratch = Path(folder) / "frf.uff"
         pyuff.UFF(str(scratch)).write_sets(sets, mode="overwrite")

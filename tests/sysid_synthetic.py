@@ -74,11 +74,12 @@ def eight_modes(fs_hz: float = 400.0, seed: int = 3) -> Structure:
 def close_pair(fs_hz: float = 400.0) -> Structure:
     """Two modes 1.5 % apart (8.0 and 8.12 Hz, 1 % damping) and one at 5 Hz, three outputs.
 
-    The pair's shapes are nearly in phase at output 0 and opposite at outputs 1 and 2.
+    Output 0 sees mostly the 8.0 Hz mode, output 1 mostly the 8.12 Hz one (the other at 5 % of
+    it), output 2 both: outputs 0 and 1 alone show one mode where there are two.
     """
     f = np.array([5.0, 8.0, 8.12])
     z = np.array([0.01, 0.01, 0.01])
-    shapes = np.array([[0.8, 1.0, 0.9], [0.5, 1.0, -0.8], [-0.7, 0.6, -1.0]])
+    shapes = np.array([[0.8, 1.0, 0.05], [0.5, 0.05, 1.0], [-0.7, 0.6, -0.6]])
     return Structure(f, z, shapes, fs_hz)
 
 
