@@ -109,18 +109,24 @@ def _mat_rate(path, variables) -> float:
 
 
 def _read_mat(path, channels):
+    import h5py
     from scipy import io
 
+    if h5py.is_hdf5(path):
+        variables, units = _read_mat73(path)
+        return _mat_recording(path, variables, units, channels)
     try:
         raw = io.loadmat(path, squeeze_me=True, struct_as_record=False)
         variables = {k: v for k, v in raw.items() if not k.startswith("__")}
         units_struct = variables.pop("units", None)
         units = ({f: str(getattr(units_struct, f)) for f in units_struct._fieldnames}
                  if units_struct is not None and hasattr(units_struct, "_fieldnames") else {})
-    except NotImplementedError:
-        variables, units = _read_mat73(path)
-    except (ValueError, TypeError, OSError) as error:
+    except (ValueError, TypeError, OSError, NotImplementedError) as error:
         raise InputError(f"{path}: not a readable MATLAB file ({error})") from None
+    return _mat_recording(path, variables, units, channels)
+
+
+def _mat_recording(path, variables, units, channels):
     fs = _mat_rate(path, variables)
     data = {}
     for name, value in variables.items():
