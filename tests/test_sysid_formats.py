@@ -4,8 +4,8 @@ import json
 
 import h5py
 import numpy as np
-import pyuff
 import pytest
+import pyuff
 from nptdms import ChannelObject, TdmsWriter
 from scipy import io
 from sysid_synthetic import close_pair, multisine_record
