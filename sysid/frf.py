@@ -190,7 +190,7 @@ def periodic_frf(u, y, fs_hz: float, period: int, band_hz=None, where: str = "re
     f = np.fft.rfftfreq(period, 1 / fs_hz)
     power = np.abs(u_mean) ** 2
     excited = (power >= power.max() * 10 ** (-EXCITED_DB / 10)) & (power >= 10 * var_u)
-    excited[0] = False
+    excited &= (f > 0) & (f < fs_hz / 2)
     band, source = _choose_band(f[excited], band_hz, fs_hz, where)
     keep = excited & (f >= band[0]) & (f <= band[1])
     h = y_mean[:, keep] / u_mean[keep]
@@ -214,8 +214,7 @@ def welch_frf(u, y, fs_hz: float, band_hz=None, segment_s: float | None = None,
     first = estimates[0]
     f, gxx = first.frequency_hz, first.psd_input
     level = np.percentile(gxx[1:], 99)
-    excited = gxx >= level * 10 ** (-EXCITED_DB / 10)
-    excited[0] = False
+    excited = (gxx >= level * 10 ** (-EXCITED_DB / 10)) & (f > 0) & (f < fs_hz / 2)
     band, source = _choose_band(f[excited], band_hz, fs_hz, where)
     keep = excited & (f >= band[0]) & (f <= band[1])
     n_d = first.settings["averages"]
