@@ -67,3 +67,12 @@ def test_schema_file_command_line_and_benchmark_follow_the_registry():
     assert set(controller_names()) == set(CONTROLLER_KINDS)
     design = next(a for a in _subparser("design")._actions if a.dest == "controller")
     assert tuple(design.choices) == kinds()
+
+
+def test_every_command_line_option_has_a_help_line():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    missing = [f"{name} {action.option_strings or action.dest}"
+               for name, subparser in sub.choices.items() for action in subparser._actions
+               if not isinstance(action, argparse._HelpAction) and not action.help]
+    assert missing == []
