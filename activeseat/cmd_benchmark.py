@@ -15,11 +15,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this module's sub-commands to the ``activeseat`` parser."""
     from design.benchmark import controller_names
     from design.plants import PLANT_KINDS
-    from design.scenarios import SCENARIOS
+    from design.scenarios import shipped_scenarios
 
     bench = subparsers.add_parser("benchmark", help="run controllers on the scenario suite")
     bench.add_argument("--scenario", required=True,
-                       help=f"scenario name or 'all' ({', '.join(SCENARIOS)})")
+                       help="a shipped scenario, 'all' (every shipped one) or a SCENARIO.toml: "
+                       f"{', '.join(shipped_scenarios())}")
     bench.add_argument("--controller", required=True,
                        help=f"controller kind or 'all' ({', '.join(controller_names())})")
     bench.add_argument("--seed", type=int, default=0,

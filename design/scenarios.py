@@ -1,26 +1,49 @@
-"""The benchmark's scenario suite (the thesis section of each in its description).
+"""Benchmark scenarios: the base excitation, the targets, the error sensor and the timing of a run.
 
-A scenario gives the plant (and its options), the base excitation as tone segments (or a
-broadband band), the target frequencies per segment, the error sensor, the switch-on time and
-the duration. ``base_signal(scenario, seed)`` builds the base acceleration, the measured
-fundamental track and the per-sample target list; the phases of the tones and the broadband
-noise come from ``seed`` (numpy ``default_rng``), so a run is a pure function of its inputs.
-Rig amplitudes: each segment is scaled so that its peak base acceleration is 0.1 g (thesis
-8.2-8.4); the low-frequency disturbances of 8.5 (0.04 g at 0.5 Hz, 0.09 g at 1 Hz) are added
-on top and are not targets.
+A scenario is a TOML file (``SCENARIO.toml``); the shipped suite is ``datasets/scenarios/*.toml``
+(their thesis sections in ``datasets/README.md``), named by their file names. Keys:
+
+- ``description`` (required), ``plant`` (a registered plant, default ``rig-twin``) and
+  ``[plant_options]`` (its builder's options);
+- the base motion, one of: ``[[segments]]`` of tones (``start_s``, ``frequencies_hz``,
+  ``amplitudes``; each segment scaled to ``peak_g`` or ``peak_m_s2`` when given), a band-limited
+  random base ``broadband = {band_hz = [f1, f2], rms_m_s2 = ...}`` with ``targets_hz``, or a
+  recorded base ``base = {file = "flight.csv", channel = "base_accel"}`` (a recording in the
+  sysid formats, path relative to the TOML file, in m/s^2, at the plant's rate) with
+  ``targets_hz``, or ``harmonics`` of a tracked fundamental (``fundamental_hz``, or
+  ``fundamental_channel`` of the recording in Hz);
+- ``[[disturbances]]`` added to the base and not targets (``frequency_hz``, ``amplitude_g`` or
+  ``amplitude_m_s2``);
+- ``error_sensor`` (default ``error``), ``switch_on_s``, ``duration_s``, ``evaluate_s`` (the
+  steady window at the end of each segment), ``secondary_taps`` (FIR length of the benchmark's
+  identification).
+
+Unknown keys are errors. ``base_signal(scenario, seed, fs_hz)`` builds the base acceleration,
+the measured fundamental track and the segment bounds; tone phases and broadband noise come
+from ``seed`` (numpy ``default_rng``), so a run is a pure function of its inputs.
 """
 
 from __future__ import annotations
 
+import functools
+import itertools
+import math
+import tomllib
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import scipy.signal
 
 from fitting.errors import InputError
+from fitting.files import read_text
+from fitting.shipped import datasets_dir
+from fitting.units import GRAVITY_M_S2
 
-G = 9.80665
-PEAK_RIG_M_S2 = 0.1 * G
+TOP_KEYS = {"description", "plant", "plant_options", "segments", "error_sensor", "switch_on_s",
+            "duration_s", "evaluate_s", "secondary_taps", "peak_g", "peak_m_s2", "harmonics",
+            "fundamental_hz", "fundamental_channel", "targets_hz", "broadband", "base",
+            "disturbances"}
 
 
 @dataclass(frozen=True)
@@ -44,88 +67,200 @@ class Scenario:
     error_sensor: str = "error"
     switch_on_s: float = 5.0
     duration_s: float = 30.0
-    peak_m_s2: float | None = None          # scale each segment to this peak (rig), else as given
+    peak_m_s2: float | None = None          # scale each segment to this peak, else as given
     disturbances: tuple[tuple[float, float], ...] = ()   # (frequency_hz, amplitude m/s^2)
     broadband_band_hz: tuple[float, float] | None = None
     broadband_rms_m_s2: float = 0.0
-    harmonics: tuple[int, ...] | None = None   # targets as harmonics of a measured fundamental
+    harmonics: tuple[float, ...] | None = None   # targets: harmonics of a measured fundamental
     evaluate_s: float = 10.0                  # steady window at the end of each segment
     secondary_taps: int = 128
+    recorded_base: tuple[str, str] | None = None    # (recording file, channel)
+    fundamental_channel: str | None = None   # the recording's fundamental (Hz), harmonics mode
 
     @property
     def targets_per_segment(self) -> list[tuple[float, ...]]:
-        """Target frequencies of each segment (empty for broadband)."""
+        """Target frequencies of each segment."""
         return [s.frequencies_hz for s in self.segments]
 
 
-def _single(start, freqs, amps):
-    return (Segment(start, tuple(float(f) for f in freqs), tuple(float(a) for a in amps)),)
+# ----------------------------------------------------------------------------- reading
+def _number(value, where: str, *, positive=False, nonneg=False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InputError(f"{where}: expected a number, got {value!r}")
+    number = float(value)
+    if not math.isfinite(number) or (positive and number <= 0) or (nonneg and number < 0):
+        kind = "> 0" if positive else (">= 0" if nonneg else "finite")
+        raise InputError(f"{where}: must be {kind}, got {value!r}")
+    return number
 
 
-def _switching(freq_sets):
-    return tuple(Segment(40.0 * i, tuple(float(f) for f in fs), (1.0,) * len(fs))
-                 for i, fs in enumerate(freq_sets))
+def _numbers(value, where: str, **kwargs) -> tuple[float, ...]:
+    if not isinstance(value, list) or not value:
+        raise InputError(f"{where}: expected a non-empty list of numbers")
+    return tuple(_number(v, f"{where}[{i}]", **kwargs) for i, v in enumerate(value))
 
 
-SCENARIOS: dict[str, Scenario] = {
-    s.name: s
-    for s in (
-        Scenario("sim-single-6hz", "thesis 7.8.1: 6 Hz tone through P(s), thesis-sim",
-                 "thesis-sim", segments=_single(0.0, [6.0], [1.0]), switch_on_s=5.0,
-                 duration_s=30.0, secondary_taps=256),
-        Scenario("sim-harmonics-4-8-12", "thesis 7.8.2: 4/8/12 Hz, amplitudes 0.8/0.6/0.4",
-                 "thesis-sim", segments=_single(0.0, [4.0, 8.0, 12.0], [0.8, 0.6, 0.4]),
-                 switch_on_s=5.0, duration_s=40.0, secondary_taps=256),
-        Scenario("rig-single-6hz-sp1", "thesis 8.2.1: 6 Hz, 0.1 g, error at the seat pan",
-                 "rig-twin", segments=_single(0.0, [6.0], [1.0]), error_sensor="seat_pan",
-                 switch_on_s=10.0, duration_s=40.0, peak_m_s2=PEAK_RIG_M_S2),
-        Scenario("rig-single-6hz-sp2", "thesis 8.2.2: 6 Hz, 0.1 g, error at the shoulder",
-                 "rig-twin", segments=_single(0.0, [6.0], [1.0]), error_sensor="shoulder",
-                 switch_on_s=10.0, duration_s=40.0, peak_m_s2=PEAK_RIG_M_S2,
-                 secondary_taps=256),
-        Scenario("rig-harmonics-4-6-8-12", "thesis 8.3: 4/6/8/12 Hz, 0.1 g peak, seat pan",
-                 "rig-twin", segments=_single(0.0, [4.0, 6.0, 8.0, 12.0], [1, 1, 1, 1]),
-                 error_sensor="seat_pan", switch_on_s=10.0, duration_s=40.0,
-                 peak_m_s2=PEAK_RIG_M_S2),
-        Scenario("rig-switching-sp1", "thesis 8.4.1: 3/6/9 -> 4/8/12 -> 5/10/15 Hz, 40 s each",
-                 "rig-twin", segments=_switching([(3, 6, 9), (4, 8, 12), (5, 10, 15)]),
-                 error_sensor="seat_pan", switch_on_s=0.0, duration_s=120.0,
-                 peak_m_s2=PEAK_RIG_M_S2, harmonics=(1, 2, 3)),
-        Scenario("rig-switching-sp2", "thesis 8.4.2: 4/8/12 -> 5/10/15 -> 6/12/18 Hz, shoulder",
-                 "rig-twin", segments=_switching([(4, 8, 12), (5, 10, 15), (6, 12, 18)]),
-                 error_sensor="shoulder", switch_on_s=0.0, duration_s=120.0,
-                 peak_m_s2=PEAK_RIG_M_S2, harmonics=(1, 2, 3), secondary_taps=256),
-        Scenario("rig-lowfreq-0.5hz", "thesis 8.5: 6 Hz 0.1 g plus a 0.04 g 0.5 Hz disturbance",
-                 "rig-twin", segments=_single(0.0, [6.0], [1.0]), error_sensor="seat_pan",
-                 switch_on_s=10.0, duration_s=40.0, peak_m_s2=PEAK_RIG_M_S2,
-                 disturbances=((0.5, 0.04 * G),)),
-        Scenario("rig-lowfreq-1hz", "thesis 8.5: 6 Hz 0.1 g plus a 0.09 g 1 Hz disturbance",
-                 "rig-twin", segments=_single(0.0, [6.0], [1.0]), error_sensor="seat_pan",
-                 switch_on_s=10.0, duration_s=40.0, peak_m_s2=PEAK_RIG_M_S2,
-                 disturbances=((1.0, 0.09 * G),)),
-        Scenario("rig-mass-change",
-                 "6 Hz 0.1 g; occupant 55 -> 85 kg at 30 s (2 s ramp); damper forces +1 %/s",
-                 "rig-twin",
-                 plant_options={"occupant_mass_kg": 55.0, "mass_change": (30.0, 85.0, 2.0),
-                                "damper_drift_per_s": 0.01},
-                 segments=(Segment(0.0, (6.0,), (1.0,)), Segment(30.0, (6.0,), (1.0,))),
-                 error_sensor="seat_pan", switch_on_s=10.0, duration_s=60.0,
-                 peak_m_s2=PEAK_RIG_M_S2),
-        Scenario("rig-road", "broadband random base input 0.5-25 Hz, 0.5 m/s^2 r.m.s.",
-                 "rig-twin", segments=_single(0.0, [2.0, 4.0, 6.0, 8.0, 12.0, 16.0], [0] * 6),
-                 error_sensor="seat_pan", switch_on_s=10.0, duration_s=40.0,
-                 broadband_band_hz=(0.5, 25.0), broadband_rms_m_s2=0.5),
-    )
-}
+def _table(value, where: str, known: set[str], required: set[str]) -> dict:
+    if not isinstance(value, dict):
+        raise InputError(f"{where}: expected a table")
+    unknown = sorted(set(value) - known)
+    if unknown:
+        raise InputError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(known))})")
+    missing = sorted(required - set(value))
+    if missing:
+        raise InputError(f"{where}: key {missing[0]!r} is missing")
+    return value
 
 
-def get_scenario(name: str) -> Scenario:
-    """Look up a scenario by name; unknown names are an InputError listing the suite."""
-    if name not in SCENARIOS:
-        raise InputError(f"unknown scenario {name!r} (known: {', '.join(SCENARIOS)}, all)")
-    return SCENARIOS[name]
+def _segments(raw: dict, where: str) -> tuple[Segment, ...]:
+    out = []
+    for i, item in enumerate(raw.get("segments") or []):
+        w = f"{where}: segments[{i}]"
+        seg = _table(item, w, {"start_s", "frequencies_hz", "amplitudes"},
+                     {"start_s", "frequencies_hz"})
+        freqs = _numbers(seg["frequencies_hz"], f"{w}.frequencies_hz", positive=True)
+        amps = (_numbers(seg["amplitudes"], f"{w}.amplitudes", nonneg=True)
+                if "amplitudes" in seg else (1.0,) * len(freqs))
+        if len(amps) != len(freqs):
+            raise InputError(f"{w}: amplitudes and frequencies_hz differ in length")
+        out.append(Segment(_number(seg["start_s"], f"{w}.start_s", nonneg=True), freqs, amps))
+    if any(b.start_s <= a.start_s for a, b in itertools.pairwise(out)):
+        raise InputError(f"{where}: segments must start at increasing times")
+    if out and out[0].start_s != 0.0:
+        raise InputError(f"{where}: the first segment must start at 0 s")
+    return tuple(out)
 
 
+def _disturbances(raw: dict, where: str) -> tuple[tuple[float, float], ...]:
+    out = []
+    for i, item in enumerate(raw.get("disturbances") or []):
+        w = f"{where}: disturbances[{i}]"
+        d = _table(item, w, {"frequency_hz", "amplitude_g", "amplitude_m_s2"}, {"frequency_hz"})
+        if ("amplitude_g" in d) == ("amplitude_m_s2" in d):
+            raise InputError(f"{w}: give one of amplitude_g, amplitude_m_s2")
+        amplitude = (_number(d["amplitude_g"], f"{w}.amplitude_g", nonneg=True) * GRAVITY_M_S2
+                     if "amplitude_g" in d
+                     else _number(d["amplitude_m_s2"], f"{w}.amplitude_m_s2", nonneg=True))
+        out.append((_number(d["frequency_hz"], f"{w}.frequency_hz", positive=True), amplitude))
+    return tuple(out)
+
+
+def _base_motion(raw: dict, where: str, folder: Path) -> dict:
+    """The fields of the base motion: tones, broadband or a recorded base (exactly one)."""
+    kinds = [k for k in ("segments", "broadband", "base") if k in raw]
+    if len(kinds) != 1:
+        raise InputError(f"{where}: give exactly one of segments, broadband, base")
+    fields: dict = {}
+    if kinds[0] == "segments":
+        fields["segments"] = _segments(raw, where)
+        if "targets_hz" in raw:
+            raise InputError(f"{where}: targets_hz: the segments' tones are the targets")
+    else:
+        if "targets_hz" not in raw:
+            raise InputError(f"{where}: targets_hz: is missing (frequencies to report)")
+        targets = _numbers(raw["targets_hz"], f"{where}: targets_hz", positive=True)
+        fields["segments"] = (Segment(0.0, targets, (0.0,) * len(targets)),)
+    if kinds[0] == "broadband":
+        bb = _table(raw["broadband"], f"{where}: broadband", {"band_hz", "rms_m_s2"},
+                    {"band_hz", "rms_m_s2"})
+        band = _numbers(bb["band_hz"], f"{where}: broadband.band_hz", positive=True)
+        if len(band) != 2 or band[0] >= band[1]:
+            raise InputError(f"{where}: broadband.band_hz: expected [low, high] with low < high")
+        fields["broadband_band_hz"] = band
+        fields["broadband_rms_m_s2"] = _number(bb["rms_m_s2"], f"{where}: broadband.rms_m_s2",
+                                               positive=True)
+    if kinds[0] == "base":
+        base = _table(raw["base"], f"{where}: base", {"file", "channel"}, {"file", "channel"})
+        path = (folder / str(base["file"])).resolve()
+        if not path.is_file():
+            raise InputError(f"{where}: base.file: {path} not found")
+        fields["recorded_base"] = (str(path), str(base["channel"]))
+    return fields
+
+
+def _harmonics(raw: dict, where: str, fields: dict) -> dict:
+    out: dict = {}
+    if "harmonics" not in raw:
+        for key in ("fundamental_hz", "fundamental_channel"):
+            if key in raw:
+                raise InputError(f"{where}: {key}: only with harmonics")
+        return out
+    out["harmonics"] = _numbers(raw["harmonics"], f"{where}: harmonics", positive=True)
+    if "fundamental_channel" in raw:
+        if "recorded_base" not in fields:
+            raise InputError(f"{where}: fundamental_channel: needs a recorded base")
+        out["fundamental_channel"] = str(raw["fundamental_channel"])
+    elif "fundamental_hz" in raw:
+        f0 = _number(raw["fundamental_hz"], f"{where}: fundamental_hz", positive=True)
+        out["segments"] = tuple(Segment(s.start_s, tuple(h * f0 for h in out["harmonics"]),
+                                        s.amplitudes if len(s.amplitudes) == len(out["harmonics"])
+                                        else (1.0,) * len(out["harmonics"]))
+                                for s in fields["segments"])
+    return out
+
+
+def parse_scenario(raw: dict, name: str, where: str, folder: Path) -> Scenario:
+    """A :class:`Scenario` from a parsed SCENARIO.toml (``where`` names it in errors)."""
+    _table(raw, where, TOP_KEYS, {"description"})
+    fields = _base_motion(raw, where, folder)
+    fields.update(_harmonics(raw, where, fields))
+    if "peak_g" in raw and "peak_m_s2" in raw:
+        raise InputError(f"{where}: give one of peak_g, peak_m_s2")
+    if "peak_g" in raw:
+        peak_g = _number(raw["peak_g"], f"{where}: peak_g", positive=True)
+        fields["peak_m_s2"] = peak_g * GRAVITY_M_S2
+    elif "peak_m_s2" in raw:
+        fields["peak_m_s2"] = _number(raw["peak_m_s2"], f"{where}: peak_m_s2", positive=True)
+    options = raw.get("plant_options") or {}
+    if not isinstance(options, dict):
+        raise InputError(f"{where}: plant_options: expected a table")
+    taps = raw.get("secondary_taps", 128)
+    if isinstance(taps, bool) or not isinstance(taps, int) or taps < 2:
+        raise InputError(f"{where}: secondary_taps: expected an integer >= 2, got {taps!r}")
+    scenario = Scenario(
+        name=name, description=str(raw["description"]), plant=str(raw.get("plant", "rig-twin")),
+        plant_options={k: tuple(v) if isinstance(v, list) else v for k, v in options.items()},
+        error_sensor=str(raw.get("error_sensor", "error")),
+        switch_on_s=_number(raw.get("switch_on_s", 5.0), f"{where}: switch_on_s", nonneg=True),
+        duration_s=_number(raw.get("duration_s", 30.0), f"{where}: duration_s", positive=True),
+        evaluate_s=_number(raw.get("evaluate_s", 10.0), f"{where}: evaluate_s", positive=True),
+        secondary_taps=taps, disturbances=_disturbances(raw, where), **fields)
+    if scenario.switch_on_s >= scenario.duration_s:
+        raise InputError(f"{where}: switch_on_s must be before the end (duration_s)")
+    if scenario.segments[-1].start_s >= scenario.duration_s:
+        raise InputError(f"{where}: segments: the last segment starts after the end")
+    return scenario
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a SCENARIO.toml (its name is the file name without ``.toml``)."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(read_text(path))
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{path}: not valid TOML ({error})") from None
+    return parse_scenario(raw, path.stem, str(path), path.parent)
+
+
+@functools.cache
+def shipped_scenarios() -> dict[str, Scenario]:
+    """The shipped suite, ``datasets/scenarios/*.toml``, by name (sorted)."""
+    folder = datasets_dir() / "scenarios"
+    return {p.stem: load_scenario(p) for p in sorted(folder.glob("*.toml"))}
+
+
+def get_scenario(name_or_path: str) -> Scenario:
+    """A shipped scenario by name, or a SCENARIO.toml file; else a one-line InputError."""
+    suite = shipped_scenarios()
+    if name_or_path in suite:
+        return suite[name_or_path]
+    if str(name_or_path).lower().endswith(".toml"):
+        return load_scenario(name_or_path)
+    raise InputError(f"unknown scenario {name_or_path!r} (known: {', '.join(suite)}, all; "
+                     "or a SCENARIO.toml file)")
+
+
+# ----------------------------------------------------------------------------- signals
 @dataclass(frozen=True)
 class Excitation:
     """Base acceleration (m/s^2), the measured fundamental (Hz, NaN if none), per sample."""
@@ -135,8 +270,34 @@ class Excitation:
     segment_bounds: tuple[tuple[int, int], ...]
 
 
+def _recorded(scenario: Scenario, n: int, fs_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    from sysid.lab_files import read_measurement
+
+    path, channel = scenario.recorded_base
+    channels = [channel] + ([scenario.fundamental_channel] if scenario.fundamental_channel
+                            else [])
+    recording = read_measurement(path, channels)
+    if abs(recording.fs_hz - fs_hz) > 1e-9 * fs_hz:
+        raise InputError(f"{path}: sampled at {recording.fs_hz:g} Hz, the plant runs at "
+                         f"{fs_hz:g} Hz")
+    base = recording.channel(channel)
+    if base.size < n:
+        raise InputError(f"{path}: {base.size / fs_hz:g} s of {channel!r}, the scenario needs "
+                         f"{scenario.duration_s:g} s (duration_s)")
+    fundamental = np.full(n, np.nan)
+    if scenario.fundamental_channel:
+        fundamental = np.asarray(recording.channel(scenario.fundamental_channel)[:n], float)
+    return np.asarray(base[:n], dtype=float), fundamental
+
+
 def base_signal(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> Excitation:
     """Build the scenario's base acceleration for ``seed`` (pure function)."""
+    nyquist = 0.5 * fs_hz
+    for seg in scenario.segments:
+        for f in seg.frequencies_hz:
+            if f >= nyquist:
+                raise InputError(f"scenario {scenario.name}: {f:g} Hz is at or above the "
+                                 f"Nyquist frequency {nyquist:g} Hz")
     rng = np.random.default_rng(int(seed))
     n = round(scenario.duration_s * fs_hz)
     t = np.arange(n) / fs_hz
@@ -144,9 +305,10 @@ def base_signal(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> Excitat
     fundamental = np.full(n, np.nan)
     bounds = []
     starts = [round(s.start_s * fs_hz) for s in scenario.segments] + [n]
+    tones = scenario.broadband_band_hz is None and scenario.recorded_base is None
     for seg, lo, hi in zip(scenario.segments, starts[:-1], starts[1:], strict=True):
         bounds.append((lo, hi))
-        if scenario.broadband_band_hz is not None:
+        if not tones:
             continue
         phases = rng.uniform(0, 2 * np.pi, len(seg.frequencies_hz))
         tt = t[lo:hi]
@@ -157,6 +319,8 @@ def base_signal(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> Excitat
         base[lo:hi] = part
         if scenario.harmonics is not None:
             fundamental[lo:hi] = seg.frequencies_hz[0] / scenario.harmonics[0]
+    if scenario.recorded_base is not None:
+        base, fundamental = _recorded(scenario, n, fs_hz)
     for f, a in scenario.disturbances:
         base += a * np.sin(2 * np.pi * f * t + rng.uniform(0, 2 * np.pi))
     if scenario.broadband_band_hz is not None:

@@ -24,7 +24,7 @@ from design.benchmark.record import build_record
 from design.closed_loop import run_closed_loop
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
 from design.plants import Plant, build_plant
-from design.scenarios import SCENARIOS, Scenario, base_signal, get_scenario
+from design.scenarios import Scenario, base_signal, get_scenario, shipped_scenarios
 from fitting.errors import InputError
 
 MAX_TRACE = 64
@@ -191,5 +191,5 @@ def run_suite(scenarios, controllers, seed: int = 0, progress=None) -> list[dict
 
 
 def suite_names() -> tuple[str, ...]:
-    """Scenario names of the suite, in order."""
-    return tuple(SCENARIOS)
+    """Names of the shipped scenarios (``datasets/scenarios/*.toml``), sorted."""
+    return tuple(shipped_scenarios())
