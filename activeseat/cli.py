@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from activeseat import cmd_design, cmd_export, cmd_fit, cmd_sysid, pipeline
+from activeseat import cmd_design, cmd_export, cmd_fit, cmd_sweep, cmd_sysid, pipeline
 from fitting.errors import InputError
 
 EXIT_BAD_INPUT = 2
@@ -32,7 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
         "the seat's paths, design, benchmark and export adaptive controllers.",
     )
     subparsers = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
-    for module in (pipeline, cmd_fit, cmd_sysid, cmd_design, cmd_export):
+    for module in (pipeline, cmd_fit, cmd_sysid, cmd_design, cmd_export, cmd_sweep):
         module.register(subparsers)
     return parser
 
