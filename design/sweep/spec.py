@@ -53,6 +53,9 @@ DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std"),
                  "lognormal": ("median", "sigma")}
 BODY_PREFIX = "body."
 SUBJECT = "subject"
+#: Fitted parameter sets sit on their bounds to the solver's tolerance (the shipped fit has
+#: m4 = 19.9999999 for a bound of 20): a CSV value may exceed a bound by this share of its span.
+BOUND_SLACK = 1e-6
 
 
 @dataclass(frozen=True)
@@ -472,7 +475,8 @@ def _subject_csv(here: str, path: Path, info: BaseInfo):
             except ValueError:
                 raise InputError(f"{path}: row {i + 1} ({label}): column {p} is not a number "
                                  f"({row[p]!r})") from None
-            if not (math.isfinite(value) and b.lower <= value <= b.upper):
+            slack = BOUND_SLACK * (b.upper - b.lower)
+            if not (math.isfinite(value) and b.lower - slack <= value <= b.upper + slack):
                 raise InputError(f"{path}: row {i + 1} ({label}): column {p} = {value:g} is "
                                  f"outside its bounds [{b.lower:g}, {b.upper:g}]")
             values.append((f"{BODY_PREFIX}{p}", value))
