@@ -80,7 +80,8 @@ def summary_table(frame: pd.DataFrame, factor_columns) -> pd.DataFrame:
         for (controller, level), part in frame.groupby([frame["controller"], levels],
                                                        sort=True, dropna=True):
             good = part[ok[part.index]]
-            row = {"controller": controller, "factor": factor, "level": level,
+            row = {"controller": controller, "factor": factor,
+                   "level": f"{level:g}" if isinstance(level, float) else str(level),
                    "cases": len(part), "failed": len(part) - len(good)}
             for metric in SUMMARY_METRICS:
                 values = good[metric].dropna() if metric in good else pd.Series(dtype=float)
