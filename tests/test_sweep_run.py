@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from distributed import Client
 
 from activeseat.cli import main
 from design.sweep.engine import EngineOptions, installed_version, run_sweep
@@ -126,6 +127,8 @@ def external_cluster(tmp_path):
         procs.append(subprocess.Popen(
             [dask, "worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
              "--name", f"w{i}"], stderr=open(logs / f"worker{i}.log", "w")))
+    with Client(address, set_as_default=False) as observer:
+        observer.wait_for_workers(2, timeout=120)
     yield address, procs[1:], logs
     for proc in procs:
         if proc.poll() is None:
@@ -142,16 +145,23 @@ def test_a_worker_killed_mid_sweep_still_gives_every_case_exactly_once(tmp_path,
                             str(out), "--scheduler", address, "--no-progress"],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 180
-    while len(list((out / "results").glob("*.parquet"))) < 3:
-        assert cli.poll() is None and time.monotonic() < deadline, cli.communicate()
-        time.sleep(0.05)
-    os.kill(workers[0].pid, signal.SIGKILL)
+    with Client(address, set_as_default=False) as observer:
+        w0 = next(a for a, w in observer.scheduler_info()["workers"].items() if w["name"] == "w0")
+        busy: list = []
+        while len(list((out / "results").glob("*.parquet"))) < 3 or not busy:
+            assert cli.poll() is None and time.monotonic() < deadline, cli.communicate()
+            busy = observer.processing().get(w0, [])
+            time.sleep(0.02)
+        os.kill(workers[0].pid, signal.SIGKILL)     # in the middle of a case
     stdout, stderr = cli.communicate(timeout=300)
     assert cli.returncode == 0, stderr
+    assert "16 case(s) run (0 failed)" in stdout
     assert workers[0].wait(timeout=10) == -signal.SIGKILL
     frame = pd.read_parquet(out / "results")
     keys = sorted(c.key for c in make_plan(load_sweep(spec)).cases)
     assert sorted(frame["case_key"]) == keys                  # every case, exactly once
     assert (frame["error"] == "").all()
     assert "Remove worker" in (logs / "scheduler.log").read_text()
+    lost = {key.removeprefix("case-") for key in busy}
+    assert lost <= set(frame["case_key"])                    # the killed task ran elsewhere
     assert json.loads((out / "sweep.json").read_text())["cases"] == 16
