@@ -23,6 +23,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        f"{', '.join(shipped_scenarios())}")
     bench.add_argument("--controller", required=True,
                        help=f"controller kind or 'all' ({', '.join(controller_names())})")
+    bench.add_argument("--plant", help="run on this plant instead of each scenario's own: "
+                       f"a registered plant ({', '.join(PLANT_KINDS)}) or a PLANT.toml of "
+                       "identified paths (default: the scenario's plant)")
     bench.add_argument("--seed", type=int, default=0,
                        help="seed of the excitation and sensor noise (default 0)")
     bench.add_argument("--out", help="BENCH.json to write (default: none, table only)")
@@ -57,26 +60,32 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _benchmark(args: argparse.Namespace) -> int:
+    import numpy as np
     from tqdm import tqdm
 
     from design import benchmark
     from design.benchmark.plots import write_plots
-    from design.scenarios import get_scenario
+    from design.scenarios import base_signal
 
-    scenarios = benchmark.suite_names() if args.scenario == "all" else (args.scenario,)
-    controllers = benchmark.controller_names() if args.controller == "all" else (args.controller,)
-    for s in scenarios:
-        get_scenario(s)
-    for c in controllers:
-        benchmark.check_controller(c)
     if args.seed < 0:
         raise InputError(f"--seed: must be >= 0, got {args.seed}")
+    names = benchmark.suite_names() if args.scenario == "all" else (args.scenario,)
+    scenarios = [benchmark.resolve_scenario(s, args.plant) for s in names]
+    controllers = benchmark.controller_names() if args.controller == "all" else (args.controller,)
+    for c in controllers:
+        benchmark.check_controller(c)
+    # every input problem (files, rates, targets, designs) before anything is written
+    designed = {}
+    for s in scenarios:
+        base = base_signal(s, args.seed, benchmark.scenario_plant(s).fs_hz).base_m_s2
+        for c in controllers:
+            designed[s.name, c] = benchmark.design_for(s, c, args.seed, float(np.std(base)))
     records = []
     with tqdm(total=len(scenarios) * len(controllers), file=sys.stderr) as bar:
         for s in scenarios:
             for c in controllers:
-                bar.set_description(f"{s} {c}")
-                data = benchmark.simulate_run(s, c, args.seed)
+                bar.set_description(f"{s.name} {c}")
+                data = benchmark.simulate_run(s, c, args.seed, controller=designed[s.name, c])
                 records.append(data.record)
                 if args.plots:
                     write_plots(data, args.plots)

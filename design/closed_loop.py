@@ -3,12 +3,15 @@
 Order within sample n: the sensors y(n) are read, the controller (from ``switch_on_index`` on)
 turns the error sensor y_e(n), the reference r(n) and the measured frequency f(n) into the
 command u(n), then the plant advances over [n, n+1) with the base acceleration b(n) and u(n)
-and returns y(n+1). For the built-in controller kinds and plants the loop calls the two
-dispatching kernels (:func:`design.controllers.kernel.controller_kernel` on the controller's
-code, :func:`design.plants.kernel.plant_step` on the plant's code), so one cached compilation
-serves every pair. A controller or plant whose kernel lives outside this package runs through
-:func:`_loop_generic`, which takes both kernels as arguments and is compiled once per process
-(numba cannot cache functions that take other compiled functions as arguments).
+and returns y(n+1). An optional command path (:func:`command_path`: a gain and two first-order
+all-pass sections) sits between the controller and the plant, so that the true secondary path
+can differ from the one the controller was designed on (robustness maps, drift sweeps); the
+recorded command is the controller's. For the built-in controller kinds and plants the loop
+calls the two dispatching kernels (:func:`design.controllers.kernel.controller_kernel` on the
+controller's code, :func:`design.plants.kernel.plant_step` on the plant's code), so one cached
+compilation serves every pair. A controller or plant whose kernel lives outside this package
+runs through :func:`_loop_generic`, which takes both kernels as arguments and is compiled once
+per process (numba cannot cache functions that take other compiled functions as arguments).
 """
 
 from __future__ import annotations
@@ -18,13 +21,49 @@ import numpy as np
 
 from design.controllers.kernel import controller_kernel
 from design.plants.kernel import BUILTIN_CODES, plant_step
+from fitting.errors import InputError
 from sysid.kernel_cache import cached_kernel
+
+
+@cached_kernel(inline="always")
+def _through_path(path, path_state, u):
+    """One sample of the command path: two all-pass sections (c + z^-1)/(1 + c z^-1), gain."""
+    x = u
+    for i in range(2):
+        c = path[2 + i]
+        y = c * x + path_state[2 * i] - c * path_state[2 * i + 1]
+        path_state[2 * i] = x
+        path_state[2 * i + 1] = y
+        x = y
+    return path[1] * x
+
+
+def command_path(gain_db: float, phase_deg: float, frequency_hz: float,
+                 fs_hz: float) -> np.ndarray:
+    """Coefficients [enabled, gain, c1, c2] of a command path with gain ``gain_db`` and phase
+    ``phase_deg`` at ``frequency_hz`` (the true S = path x the designed one there).
+
+    The phase is realised as a lag L = (-phase) mod 360 deg split over two first-order
+    all-pass sections, each with phase -2 atan(k tan(w/2)) and k = tan(L/4) / tan(w/2),
+    c = (1 - k) / (1 + k): exact at ``frequency_hz``, causal, unit gain at every frequency.
+    """
+    if not (np.isfinite(gain_db) and np.isfinite(phase_deg)):
+        raise InputError("command path: gain and phase errors must be finite")
+    if not 0.0 < frequency_hz < 0.5 * fs_hz:
+        raise InputError(f"command path: {frequency_hz:g} Hz must lie in (0, fs/2)")
+    lag = np.radians((-phase_deg) % 360.0)
+    k = np.tan(lag / 4.0) / np.tan(np.pi * frequency_hz / fs_hz)
+    c = (1.0 - k) / (1.0 + k)
+    return np.array([1.0, 10.0 ** (gain_db / 20.0), c, c])
+
+
+NO_COMMAND_PATH = np.zeros(4)
 
 
 @cached_kernel()
 def _loop_builtin(cstate, cparams, plant_code, pstate, pparams, base, frequency_hz_track,
                   reference, error_sensor_index, switch_on_index, n_sensors, record_lo,
-                  record_hi, record_every):
+                  record_hi, record_every, path, path_state):
     n = base.size
     outputs = np.zeros((n, n_sensors))
     commands = np.zeros(n)
@@ -42,6 +81,8 @@ def _loop_builtin(cstate, cparams, plant_code, pstate, pparams, base, frequency_
         if n_rec > 0 and k % record_every == 0:
             for j in range(record_hi - record_lo):
                 trace[k // record_every, j] = cstate[record_lo + j]
+        if path[0] != 0.0:
+            u = _through_path(path, path_state, u)
         plant_step(plant_code, pstate, pparams, base[k], u, y)
     return outputs, commands, trace
 
@@ -49,7 +90,7 @@ def _loop_builtin(cstate, cparams, plant_code, pstate, pparams, base, frequency_
 @numba.njit
 def _loop_generic(ctrl_kernel, cstate, cparams, plant_kernel, pstate, pparams, base,
                   frequency_hz_track, reference, error_sensor_index, switch_on_index,
-                  n_sensors, record_lo, record_hi, record_every):
+                  n_sensors, record_lo, record_hi, record_every, path, path_state):
     n = base.size
     outputs = np.zeros((n, n_sensors))
     commands = np.zeros(n)
@@ -67,18 +108,22 @@ def _loop_generic(ctrl_kernel, cstate, cparams, plant_kernel, pstate, pparams, b
         if n_rec > 0 and k % record_every == 0:
             for j in range(record_hi - record_lo):
                 trace[k // record_every, j] = cstate[record_lo + j]
+        if path[0] != 0.0:
+            u = _through_path(path, path_state, u)
         plant_kernel(pstate, pparams, base[k], u, y)
     return outputs, commands, trace
 
 
 def run_closed_loop(controller, plant, pstate, base, frequency_hz_track, reference,
-                    error_sensor_index, switch_on_index, record=(0, 0), record_every: int = 10):
+                    error_sensor_index, switch_on_index, record=(0, 0), record_every: int = 10,
+                    path: np.ndarray = NO_COMMAND_PATH):
     """Run ``controller`` on ``plant`` over the record; return (outputs, commands, trace).
 
     ``controller.state`` and ``pstate`` are mutated in place. ``frequency_hz_track`` and
     ``reference`` are (n,) arrays (NaN where missing). ``record`` = (lo, hi):
     ``controller.state[lo:hi]`` is stored every ``record_every`` samples in ``trace``
-    (tap-weight trajectories). Outputs are (n, sensors), commands (n,).
+    (tap-weight trajectories). ``path``: a :func:`command_path` between the controller
+    and the plant (default: none). Outputs are (n, sensors), commands (n,).
     """
     base = np.ascontiguousarray(base, dtype=np.float64)
     freq = np.ascontiguousarray(frequency_hz_track, dtype=np.float64)
@@ -87,7 +132,7 @@ def run_closed_loop(controller, plant, pstate, base, frequency_hz_track, referen
         raise ValueError("base, frequency_hz_track and reference must be (n,) arrays")
     lo, hi = int(record[0]), int(record[1])
     tail = (int(error_sensor_index), int(switch_on_index), len(plant.sensor_names), lo, hi,
-            max(int(record_every), 1))
+            max(int(record_every), 1), np.ascontiguousarray(path, dtype=np.float64), np.zeros(4))
     if controller.kernel is controller_kernel and plant.code in BUILTIN_CODES:
         return _loop_builtin(controller.state, controller.params, plant.code, pstate,
                              plant.params, base, freq, ref, *tail)

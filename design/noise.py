@@ -7,6 +7,8 @@ without a global generator, and the C runtime reproduces it bit for bit.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from sysid.kernel_cache import cached_kernel
@@ -23,3 +25,16 @@ def next_uniform(state, i):
     state[i + 1] = float(s & np.uint64(0xFFFFFFFF))
     r = s * np.uint64(0x2545F4914F6CDD1D)
     return float(r >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@cached_kernel()
+def gaussian_pair(state, i):
+    """Two independent standard normals (Marsaglia's polar method) from the xorshift64* kept in
+    state[i:i+2] (no sine or cosine: half the cost of Box-Muller)."""
+    while True:
+        x = 2.0 * next_uniform(state, i) - 1.0
+        y = 2.0 * next_uniform(state, i) - 1.0
+        s = x * x + y * y
+        if 0.0 < s < 1.0:
+            f = math.sqrt(-2.0 * math.log(s) / s)
+            return x * f, y * f

@@ -5,6 +5,7 @@ import pytest
 import scipy.signal
 
 from design import plants
+from design.noise import gaussian_pair
 from design.plants import calibration, rig_twin_kernel, thesis_sim
 from fitting.errors import InputError
 from fitting.models import thesis_parameters
@@ -74,7 +75,7 @@ def test_rig_twin_noise_is_seeded_gaussian():
     plant = plants.rig_twin.rig_twin(occupant="dummy")
     state = plant.new_state(5)
     i = plant.noise_state_index
-    draws = np.array([rig_twin_kernel._gaussian_pair(state, i) for _ in range(20000)]).ravel()
+    draws = np.array([gaussian_pair(state, i) for _ in range(20000)]).ravel()
     assert abs(draws.mean()) < 0.03 and abs(draws.std() - 1.0) < 0.02
     assert abs(np.corrcoef(draws[:-1], draws[1:])[0, 1]) < 0.03
     n = 500

@@ -41,12 +41,25 @@ def test_every_builtin_kind_is_dispatched_to_its_own_kernel():
         np.testing.assert_array_equal(via_dispatch, own)
 
 
-def test_every_builtin_plant_is_dispatched_to_its_own_kernel():
+def _identified_plant_file(folder) -> str:
+    from sysid.paths import PathModel, save_path
+
+    taps = np.exp(-np.arange(32) / 6.0) * np.sin(np.arange(32) / 3.0)
+    save_path(folder / "S.json", PathModel("fir", 1000.0, "command", "seat_pan", taps))
+    save_path(folder / "P.json", PathModel("fir", 1000.0, "base_accel", "seat_pan", 0.5 * taps))
+    (folder / "PLANT.toml").write_text('kind = "identified"\nsecondary = "S.json"\n'
+                                       'primary = "P.json"\ncommand_limit = 10.0\n'
+                                       "sensor_noise_rms = 0.01\n")
+    return str(folder / "PLANT.toml")
+
+
+def test_every_builtin_plant_is_dispatched_to_its_own_kernel(tmp_path):
     rng = np.random.default_rng(1)
     base, command = rng.standard_normal(300), rng.standard_normal(300)
     codes = []
+    options = {"identified": {"file": _identified_plant_file(tmp_path)}}
     for name in PLANT_KINDS:
-        plant = build_plant(name)
+        plant = build_plant(name, **options.get(name, {}))
         codes.append(plant.code)
         compiled = open_loop(plant, plant.new_state(3), base, command)
         state = plant.new_state(3)

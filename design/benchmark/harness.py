@@ -19,11 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from design.benchmark.bound import BOUND_TAPS, bound_db
 from design.benchmark.identification import identify_paths
 from design.benchmark.record import build_record
-from design.closed_loop import run_closed_loop
+from design.closed_loop import NO_COMMAND_PATH, command_path, run_closed_loop
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
-from design.plants import Plant, build_plant
+from design.plants import Plant, build_plant, resolve_plant
 from design.scenarios import Scenario, base_signal, get_scenario, shipped_scenarios
 from fitting.errors import InputError
 
@@ -45,14 +46,29 @@ def check_controller(name: str) -> str:
     return name
 
 
-def resolve_scenario(scenario: str | Scenario) -> Scenario:
-    """A :class:`Scenario` from a name of the suite, or the scenario itself."""
-    return scenario if isinstance(scenario, Scenario) else get_scenario(scenario)
+def resolve_scenario(scenario: str | Scenario, plant: str | None = None) -> Scenario:
+    """A :class:`Scenario` from a shipped name or a SCENARIO.toml (or the scenario itself),
+    run on ``plant`` (a registered name or a PLANT.toml) instead of its own when given.
+
+    On a plant that has not the scenario's error sensor but one sensor only (an identified
+    plant's ``error``), that sensor is the error sensor.
+    """
+    scenario = scenario if isinstance(scenario, Scenario) else get_scenario(scenario)
+    if plant is not None and plant != scenario.plant:
+        kind, options = resolve_plant(plant)
+        scenario = dataclasses.replace(scenario, plant=kind, plant_options=options)
+    sensors = build_plant(scenario.plant, **dict(scenario.plant_options)).sensor_names
+    if scenario.error_sensor not in sensors:
+        if len(sensors) != 1:
+            raise InputError(f"scenario {scenario.name}: plant {scenario.plant} has no sensor "
+                             f"{scenario.error_sensor!r} (has: {', '.join(sensors)})")
+        scenario = dataclasses.replace(scenario, error_sensor=sensors[0])
+    return scenario
 
 
 def scenario_plant(scenario: str | Scenario) -> Plant:
     """The plant of a scenario, with its options."""
-    scenario = resolve_scenario(scenario)
+    scenario = scenario if isinstance(scenario, Scenario) else get_scenario(scenario)
     return build_plant(scenario.plant, **dict(scenario.plant_options))
 
 
@@ -81,8 +97,11 @@ class _ContentCache:
 
 
 def _identify(scenario: Scenario, seed: int):
-    return identify_paths(_initial_plant(scenario), scenario.error_sensor,
-                          scenario.secondary_taps, seed)
+    plant = _initial_plant(scenario)
+    if plant.design_paths is not None:   # the plant comes with its models (identified plant)
+        secondary, primary = plant.design_paths
+        return secondary, primary, {plant.sensor_names[0]: plant.true_secondary_taps}
+    return identify_paths(plant, scenario.error_sensor, scenario.secondary_taps, seed)
 
 
 def _uncontrolled_run(scenario: Scenario, seed: int) -> np.ndarray:
@@ -93,18 +112,36 @@ def _uncontrolled_run(scenario: Scenario, seed: int) -> np.ndarray:
     return off
 
 
+def reference_signal(plant: Plant, base_m_s2: np.ndarray, seed: int) -> np.ndarray:
+    """The reference accelerometer: the base with the plant's sensor noise (seeded)."""
+    rng = np.random.default_rng(int(seed) + 104729)
+    return base_m_s2 + plant.sensor_noise_rms * rng.standard_normal(base_m_s2.size)
+
+
+def _optimum(scenario: Scenario, seed: int) -> dict:
+    plant = scenario_plant(scenario)
+    exc = base_signal(scenario, seed, plant.fs_hz)
+    taps = scenario_paths(scenario, seed)[2]
+    return bound_db(scenario, plant, exc, uncontrolled(scenario, seed),
+                    reference_signal(plant, exc.base_m_s2, seed), taps,
+                    round(scenario.switch_on_s * plant.fs_hz))
+
+
 scenario_paths = _ContentCache(_identify)
-"""Off-line (S, P) of a scenario's plant at switch-on, cached per (scenario, seed)."""
+"""(S, P, {sensor: S taps}) of a scenario's plant at switch-on, cached per (scenario, seed):
+identified off-line by white noise, or the plant's own models (an identified plant)."""
 uncontrolled = _ContentCache(_uncontrolled_run)
 """The plant's outputs without control (same base and sensor noise as the controlled run),
 shared by every controller of a (scenario, seed); read-only."""
+optimum = _ContentCache(_optimum)
+"""``bound_db`` of a (scenario, seed): the causal Wiener optimum (:mod:`.bound`)."""
 
 
 def design_for(scenario: str | Scenario, controller: str, seed: int, base_rms: float):
     """Design ``controller`` for ``scenario`` by its default rules on the identified paths."""
     scenario = resolve_scenario(scenario)
     kind = controller_kind(controller)
-    secondary, primary = scenario_paths(scenario, int(seed))
+    secondary, primary, _ = scenario_paths(scenario, int(seed))
     limit = scenario_plant(scenario).command_limit
     options = kind.benchmark_options(scenario, float(base_rms), float(limit))
     return design_controller(controller, secondary, primary, options)
@@ -132,12 +169,14 @@ def _check_seed(seed) -> int:
 
 
 def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
-                 controller=None) -> RunData:
+                 controller=None, secondary_error: tuple[float, float] | None = None) -> RunData:
     """Run one (scenario, controller, seed) and compute its record; keep the arrays.
 
     ``controller`` runs a given controller object (e.g. ``Runtime.load(...).controller`` of an
     exported CONTROLLER.json) instead of the one designed by the default rules; it must be of
-    kind ``controller_name``.
+    kind ``controller_name``. ``secondary_error`` = (gain_db, phase_deg): the true secondary
+    path differs from the plant's by this gain and phase at the first target of the first
+    segment (:func:`design.closed_loop.command_path`), the model error of a robustness map.
     """
     t0 = time.perf_counter()
     scenario = resolve_scenario(scenario)
@@ -146,10 +185,7 @@ def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
     plant = scenario_plant(scenario)
     fs = plant.fs_hz
     exc = base_signal(scenario, seed, fs)
-    n = exc.base_m_s2.size
-    # the reference accelerometer sees the base with the plant's sensor noise
-    rng = np.random.default_rng(seed + 104729)
-    reference = exc.base_m_s2 + plant.sensor_noise_rms * rng.standard_normal(n)
+    reference = reference_signal(plant, exc.base_m_s2, seed)
     if controller is None:
         ctrl = design_for(scenario, controller_name, seed, float(np.std(exc.base_m_s2)))
     elif controller.name != controller_name:
@@ -162,13 +198,22 @@ def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
     lo, hi = ctrl.weights_range
     hi = min(hi, lo + MAX_TRACE)
     pstate = plant.new_state(seed)
+    path = NO_COMMAND_PATH
+    if secondary_error is not None:
+        path = command_path(float(secondary_error[0]), float(secondary_error[1]),
+                            scenario.segments[0].frequencies_hz[0], fs)
     on, commands, trace = run_closed_loop(
         ctrl, plant, pstate, exc.base_m_s2, exc.fundamental_hz, reference,
         plant.sensor_index(scenario.error_sensor), switch_on, record=(lo, hi),
-        record_every=TRACE_EVERY)
+        record_every=TRACE_EVERY, path=path)
     off = uncontrolled(scenario, seed)
     record = build_record(scenario, controller_name, seed, plant, exc, off, on, commands,
                           plant.counters(pstate), ctrl, switch_on)
+    record["bound_db"] = optimum(scenario, seed)
+    record["bound_taps"] = BOUND_TAPS
+    if secondary_error is not None:
+        record["secondary_error"] = {"gain_db": float(secondary_error[0]),
+                                     "phase_deg": float(secondary_error[1])}
     record["wall_s"] = time.perf_counter() - t0
     return RunData(scenario, fs, plant.sensor_names, off, on, commands, trace, TRACE_EVERY,
                    record)

@@ -18,7 +18,8 @@ IDENT_DURATION_S = 20.0
 
 
 def identify_paths(plant: Plant, error_sensor: str, taps: int, seed: int):
-    """Return (S, P) as ``sysid.paths.PathModel`` FIR models of ``taps`` taps.
+    """Return (S, P, S taps to every sensor): ``sysid.paths.PathModel`` FIR models of ``taps``
+    taps to the error sensor, and a {sensor: FIR taps of S} map (for the optimum of each).
 
     The command noise comes from ``default_rng(seed + 7919)``; the two recordings use the
     plant's sensor-noise seeds ``seed + 1`` and ``seed + 2``.
@@ -27,8 +28,11 @@ def identify_paths(plant: Plant, error_sensor: str, taps: int, seed: int):
     n = int(IDENT_DURATION_S * plant.fs_hz)
     idx = plant.sensor_index(error_sensor)
     u = plant.identification_command_rms * rng.standard_normal(n)
-    y = plant.simulate(np.zeros(n), u, seed=int(seed) + 1)[:, idx]
+    outputs = plant.simulate(np.zeros(n), u, seed=int(seed) + 1)
+    y = outputs[:, idx]
     s_taps = identify_fir(u, y, taps)
+    by_sensor = {name: (s_taps if k == idx else identify_fir(u, outputs[:, k], taps))
+                 for k, name in enumerate(plant.sensor_names)}
     b = plant.identification_base_rms * rng.standard_normal(n)
     yp = plant.simulate(b, np.zeros(n), seed=int(seed) + 2)[:, idx]
     p_taps = identify_fir(b, yp, taps)
@@ -42,4 +46,4 @@ def identify_paths(plant: Plant, error_sensor: str, taps: int, seed: int):
     primary = PathModel(kind="fir", fs_hz=plant.fs_hz, input="base_accel", output=error_sensor,
                         taps=p_taps, fit_percent=fit_percent(yp, fir_out(b, p_taps)),
                         method="benchmark white-noise FIR")
-    return secondary, primary
+    return secondary, primary, by_sensor

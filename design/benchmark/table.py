@@ -6,14 +6,17 @@ import pandas as pd
 
 
 def format_table(records: list[dict]) -> str:
-    """Terminal table: attenuation at the error sensor per tone, settling, force, saturation."""
+    """Terminal table: attenuation at the error sensor per target beside the optimum of a
+    causal linear feedforward filter (``bound_db``), settling, command peak, saturation."""
     rows = []
     for r in records:
         att = r["attenuation_db"][r["error_sensor"]]
+        bound = r.get("bound_db", {}).get(r["error_sensor"], {})
         rows.append({
             "scenario": r["scenario"], "controller": r["controller"],
             "error": r["error_sensor"],
             "attenuation_db": " ".join(f"{f}:{v:.1f}" for f, v in att.items()),
+            "bound_db": " ".join(f"{f}:{bound[f]:.1f}" for f in att if f in bound) or "-",
             "settling_s": "-" if r["settling_s"] is None else f"{r['settling_s']:.1f}",
             "command_peak": f"{r['command_peak']:.1f}",
             "saturated": f"{r['saturated_fraction']:.3f}",

@@ -1,12 +1,14 @@
 """Simulated plants: the shared :class:`Plant` and :class:`Occupant`, the registry, the plants.
 
-Built in: ``thesis-sim`` (:mod:`design.plants.thesis_sim`) and ``rig-twin``
+Built in: ``thesis-sim`` (:mod:`design.plants.thesis_sim`), ``rig-twin``
 (:mod:`design.plants.rig_twin`, kernel in :mod:`design.plants.rig_twin_kernel`, calibration
-report in :mod:`design.plants.calibration`). A new plant is one module that builds a
-:class:`Plant` and calls :func:`register_plant` (see CONTRIBUTING.md).
+report in :mod:`design.plants.calibration`) and ``identified`` (a user's seat from its
+identified paths, :mod:`design.plants.identified`; :func:`resolve_plant` reads a PLANT.toml).
+A new plant is one module that builds a :class:`Plant` and calls :func:`register_plant` (see
+CONTRIBUTING.md).
 """
 
-from design.plants import rig_twin, thesis_sim  # importing them registers the built-ins
+from design.plants import identified, rig_twin, thesis_sim  # importing registers them
 from design.plants.base import (
     COUNTER_NAMES,
     PLANT_KINDS,
@@ -16,6 +18,22 @@ from design.plants.base import (
     build_plant,
     register_plant,
 )
+from fitting.errors import InputError
 
 __all__ = ["COUNTER_NAMES", "PLANT_KINDS", "Occupant", "Plant", "PlantKind", "build_plant",
-           "register_plant", "rig_twin", "thesis_sim"]
+           "identified", "register_plant", "resolve_plant", "rig_twin", "thesis_sim"]
+
+
+def resolve_plant(name_or_file: str) -> tuple[str, dict]:
+    """(plant kind, builder options) for a registered plant name or a PLANT.toml file."""
+    if name_or_file in PLANT_KINDS:
+        return name_or_file, {}
+    if str(name_or_file).lower().endswith(".toml"):
+        from pathlib import Path
+
+        path = Path(name_or_file)
+        if not path.is_file():
+            raise InputError(f"{path}: not found")
+        return "identified", {"file": str(path.resolve())}
+    raise InputError(f"unknown plant {name_or_file!r} (known: {', '.join(PLANT_KINDS)}; or a "
+                     "PLANT.toml file)")

@@ -69,6 +69,10 @@ class Plant:
     sensor_noise_rms : sensor noise r.m.s. (m/s^2), also the reference accelerometer's.
     noise_state_index : where the noise generator's two words live in the state (-1: none).
     counter_index : state index of each counter of :data:`COUNTER_NAMES` the kernel keeps.
+    design_paths : (S, P) models the controllers are designed on, when the plant comes with
+        them (an identified plant); None: the benchmark identifies them on the plant.
+    true_secondary_taps : the FIR (command -> error sensor) the plant really realises, when
+        known (taps[k] multiplies the command k samples before the output).
     description : JSON-able facts for records and reports.
     """
 
@@ -86,6 +90,8 @@ class Plant:
     sensor_noise_rms: float = 0.0
     noise_state_index: int = -1
     counter_index: dict[str, int] = field(default_factory=dict)
+    design_paths: tuple | None = None
+    true_secondary_taps: np.ndarray | None = None
     description: dict = field(default_factory=dict)
 
     def new_state(self, seed: int = 0) -> np.ndarray:

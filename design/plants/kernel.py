@@ -13,13 +13,15 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from design.plants.identified import CODE as IDENTIFIED_CODE
+from design.plants.identified import identified_kernel
 from design.plants.rig_twin_kernel import CODE as RIG_TWIN_CODE
 from design.plants.rig_twin_kernel import rig_twin_kernel
 from design.plants.thesis_sim import CODE as THESIS_SIM_CODE
 from design.plants.thesis_sim import thesis_sim_kernel
 from sysid.kernel_cache import cached_kernel
 
-BUILTIN_CODES = (THESIS_SIM_CODE, RIG_TWIN_CODE)
+BUILTIN_CODES = (THESIS_SIM_CODE, RIG_TWIN_CODE, IDENTIFIED_CODE)
 
 
 @cached_kernel()
@@ -29,6 +31,8 @@ def plant_step(code, pstate, pparams, base_accel_m_s2, command, outputs_out):
         rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out)
     elif code == THESIS_SIM_CODE:
         thesis_sim_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out)
+    elif code == IDENTIFIED_CODE:
+        identified_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out)
 
 
 @cached_kernel()

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from design.noise import next_uniform
+from design.noise import gaussian_pair
 from sysid.kernel_cache import cached_kernel
 
 CODE = 2
@@ -90,19 +90,6 @@ RP_ARRAYS = 29
 def rig_misc_offset(n_bodies: int) -> int:
     """Index of the bookkeeping block (``RX_*``) in a rig-twin ``pstate``."""
     return 3 + 2 * n_bodies + N_INPUTS + 2
-
-
-@cached_kernel()
-def _gaussian_pair(pstate, i):
-    """Two independent standard normals (Marsaglia's polar method) from the xorshift64* kept in
-    pstate[i:i+2] (no sine or cosine: half the cost of Box-Muller)."""
-    while True:
-        x = 2.0 * next_uniform(pstate, i) - 1.0
-        y = 2.0 * next_uniform(pstate, i) - 1.0
-        s = x * x + y * y
-        if 0.0 < s < 1.0:
-            f = math.sqrt(-2.0 * math.log(s) / s)
-            return x * f, y * f
 
 
 @cached_kernel(fastmath=_FASTMATH, inline="always")
@@ -212,8 +199,8 @@ def _sensors(pstate, pparams, n, m, misc, a0, fnl, scale, outputs_out):
     q = pparams[RP_Q]
     g0 = g1 = g2 = g3 = 0.0
     if noise > 0.0:
-        g0, g1 = _gaussian_pair(pstate, misc + RX_RNG)
-        g2, g3 = _gaussian_pair(pstate, misc + RX_RNG)
+        g0, g1 = gaussian_pair(pstate, misc + RX_RNG)
+        g2, g3 = gaussian_pair(pstate, misc + RX_RNG)
     for c in range(4):
         if c == 0:
             row = RS_V
