@@ -26,6 +26,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="seed of the excitation and sensor noise (default 0)")
     bench.add_argument("--out", help="BENCH.json to write (default: none, table only)")
     bench.add_argument("--plots", help="folder for the plots of each run (default: none)")
+    bench.add_argument("--twin", choices=["validated", "ideal"],
+                       help="rig twin of the rig scenarios: validated (the default of "
+                       "rig_twin.toml) or ideal (the linear limit); default: the TOML's")
     bench.set_defaults(handler=_benchmark)
     cal = subparsers.add_parser("calibrate", help="rig-twin calibration report (chapter 5)")
     cal.add_argument("--json", action="store_true",
@@ -75,7 +78,8 @@ def _benchmark(args: argparse.Namespace) -> int:
         for s in scenarios:
             for c in controllers:
                 bar.set_description(f"{s} {c}")
-                data = benchmark.simulate_run(s, c, args.seed)
+                scenario = benchmark.with_realism(get_scenario(s), args.twin)
+                data = benchmark.simulate_run(scenario, c, args.seed)
                 records.append(data.record)
                 if args.plots:
                     write_plots(data, args.plots)

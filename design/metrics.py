@@ -9,6 +9,12 @@ exact; at 1 kHz the digital magnitude is within 2 % of the analog one up to 80 H
 Attenuation at a tone: the amplitude of a least-squares sine/cosine fit at the exact target
 frequency over a steady window, uncontrolled against controlled: 20 log10(A_off / A_on).
 Broadband attenuation at a frequency: the ratio of Welch spectra averaged over +-1 Hz.
+
+Peak attenuation at a tone (the thesis's way, chapters 6 and 8): the drop of the spectral peak
+at the target in the power spectrum (Hann window, "spectrum" scaling, so a tone's peak does
+not depend on the window length) of a stable period, uncontrolled against controlled; the peak
+is the largest line within +-max(0.25 Hz, 2 / T) of the target, so a residual below the noise
+floor counts as the floor, as it does in the thesis's spectra.
 """
 
 from __future__ import annotations
@@ -113,6 +119,28 @@ def attenuation_db(off, on, fs_hz: float, frequency_hz: float, broadband: bool =
     a_off = tone_amplitude(off, fs_hz, frequency_hz)
     a_on = tone_amplitude(on, fs_hz, frequency_hz)
     return float(20 * np.log10(a_off / max(a_on, 1e-300)))
+
+
+def spectral_peak(x, fs_hz: float, frequency_hz: float) -> float:
+    """Largest line (amplitude^2 / 2, Hann power spectrum) near ``frequency_hz`` (see module)."""
+    x = np.asarray(x, dtype=float)
+    if x.size < 2:
+        raise InputError("spectral_peak: need at least two samples")
+    f, p = scipy.signal.periodogram(x, fs=fs_hz, window="hann", scaling="spectrum",
+                                    detrend="constant")
+    half = max(0.25, 2.0 * fs_hz / x.size)
+    band = np.abs(f - frequency_hz) <= half
+    if not np.any(band):
+        raise InputError(f"spectral_peak: {frequency_hz:g} Hz is outside the spectrum")
+    return float(np.max(p[band]))
+
+
+def peak_attenuation_db(off, on, fs_hz: float, frequency_hz: float) -> float:
+    """Drop (dB, positive = reduced) of the spectral peak at ``frequency_hz``, ``off`` (the
+    uncontrolled stable period) against ``on`` (the controlled one); lengths may differ."""
+    p_off = spectral_peak(off, fs_hz, frequency_hz)
+    p_on = spectral_peak(on, fs_hz, frequency_hz)
+    return float(10 * np.log10(p_off / max(p_on, 1e-300)))
 
 
 def attenuation_track(off, on, fs_hz: float, frequencies_hz, window_s: float = 1.0,

@@ -15,9 +15,10 @@ from design.benchmark.harness import (
     simulate_run,
     suite_names,
     uncontrolled,
+    with_realism,
 )
 from design.benchmark.table import format_table
 
 __all__ = ["RunData", "check_controller", "controller_names", "design_for", "format_table",
            "resolve_scenario", "run", "run_suite", "scenario_paths", "scenario_plant",
-           "simulate_run", "suite_names", "uncontrolled"]
+           "simulate_run", "suite_names", "uncontrolled", "with_realism"]

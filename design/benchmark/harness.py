@@ -105,9 +105,28 @@ def design_for(scenario: str | Scenario, controller: str, seed: int, base_rms: f
     scenario = resolve_scenario(scenario)
     kind = controller_kind(controller)
     secondary, primary = scenario_paths(scenario, int(seed))
-    limit = scenario_plant(scenario).command_limit
-    options = kind.benchmark_options(scenario, float(base_rms), float(limit))
-    return design_controller(controller, secondary, primary, options)
+    plant = scenario_plant(scenario)
+    options = kind.benchmark_options(scenario, float(base_rms), float(plant.command_limit))
+    return design_controller(controller, secondary, primary, _plant_levels(options, plant))
+
+
+def _plant_levels(options, plant: Plant):
+    """The plant's own on-line identification noise (``online_noise_variance`` in its
+    description, command unit^2: the thesis's 0.4 V^2 on the validated rig twin) for a kind
+    whose options take ``aux_noise_variance``; other options unchanged."""
+    variance = plant.description.get("online_noise_variance")
+    if variance is None or "aux_noise_variance" not in {f.name for f in
+                                                         dataclasses.fields(options)}:
+        return options
+    return dataclasses.replace(options, aux_noise_variance=float(variance))
+
+
+def with_realism(scenario: Scenario, realism: str | None) -> Scenario:
+    """The scenario on the rig twin of ``realism`` ("validated", "ideal"; None: unchanged)."""
+    if realism is None or scenario.plant != "rig-twin":
+        return scenario
+    return dataclasses.replace(scenario, plant_options={**scenario.plant_options,
+                                                        "realism": realism})
 
 
 @dataclass(frozen=True)

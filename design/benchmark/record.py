@@ -51,6 +51,23 @@ def _segment_results(scenario, plant, exc, off, on, switch_on) -> tuple[dict, li
     return attenuation, segments
 
 
+def _peak_results(scenario, plant, exc, off, on, switch_on) -> dict | None:
+    """The thesis's measure beside the lock-in one: drop of the spectral peak at each target
+    (:func:`design.metrics.peak_attenuation_db`) over the same steady windows; None for a
+    broadband scenario (no target peak)."""
+    if scenario.broadband_band_hz is not None:
+        return None
+    nwin = int(scenario.evaluate_s * plant.fs_hz)
+    out = {s: {} for s in plant.sensor_names}
+    for seg, (lo, hi) in zip(scenario.segments, exc.segment_bounds, strict=True):
+        w0 = max(hi - nwin, lo, switch_on)
+        for c, sensor in enumerate(plant.sensor_names):
+            for f in seg.frequencies_hz:
+                out[sensor][frequency_key(f)] = metrics.peak_attenuation_db(
+                    off[w0:hi, c], on[w0:hi, c], plant.fs_hz, f)
+    return out
+
+
 def _comfort(scenario, plant, exc, off, on, switch_on) -> dict:
     """Wk-weighted r.m.s. and VDV per sensor over the last steady window, before and after."""
     fs = plant.fs_hz
@@ -80,6 +97,7 @@ def build_record(scenario, controller_name: str, seed: int, plant, exc, off, on,
         "controller": controller_name,
         "seed": seed,
         "attenuation_db": attenuation,
+        "attenuation_peak_db": _peak_results(scenario, plant, exc, off, on, switch_on),
         **_comfort(scenario, plant, exc, off, on, switch_on),
         "settling_s": max(settles) if settles else None,
         "command_peak": float(np.max(np.abs(after))) if after.size else 0.0,

@@ -206,11 +206,14 @@ class OnlineOptions(fxlms.NarrowbandOptions):
     ----------
     aux_noise_error_rms : r.m.s. of the auxiliary noise's part of the error, through S_hat
         (error unit, default 0.02 m/s^2); its variance is rms^2 / sum(S_hat^2).
+    aux_noise_variance : the auxiliary noise's variance itself (command unit^2; e.g. the
+        thesis's 0.4 V^2 on the rig), instead of ``aux_noise_error_rms``; None: not used.
     noise_seed : seed of the auxiliary noise generator.
     identification_step : FBLMS step mu0 per block (see :func:`default_online_block`).
     """
 
     aux_noise_error_rms: float = 0.02
+    aux_noise_variance: float | None = None
     noise_seed: int = 1
     identification_step: float = DEFAULT_FBLMS_STEP
 
@@ -222,6 +225,9 @@ def design(secondary, primary, options: OnlineOptions) -> tuple[dict, dict]:
                                  options.aux_noise_error_rms, options.noise_seed)
     block["fblms_step"] = finite_number(options.identification_step, "identification_step",
                                         positive=True)
+    if options.aux_noise_variance is not None:
+        block["aux_noise_variance"] = finite_number(options.aux_noise_variance,
+                                                    "aux_noise_variance", positive=True)
     coefficients["online"] = block
     return coefficients, notes
 

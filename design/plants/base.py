@@ -133,7 +133,7 @@ class Plant:
         units = {"base_accel": "m/s^2", "command": self.command_unit}
         for k, name in enumerate(self.sensor_names):
             channels[name] = outputs[:, k]
-            units[name] = "m/s^2" if self.command_unit == "N" else "1"
+            units[name] = "1" if self.command_unit == "1" else "m/s^2"
         return write_recording(path, self.fs_hz, channels, units)
 
 

@@ -19,15 +19,27 @@ from design.plants.rig_twin_kernel import (
     CODE,
     N_INPUTS,
     RP_AAF,
+    RP_AMP_RMS,
     RP_ARRAYS,
     RP_CSTOP,
     RP_CV,
+    RP_DAC_MAX,
+    RP_DAC_Q,
     RP_DELTA,
+    RP_DELTA_G,
     RP_DRIFT,
     RP_DT,
+    RP_FB,
     RP_FC,
     RP_FCONT,
+    RP_FG,
+    RP_FLOOR_RHO,
+    RP_FLOOR_RMS,
+    RP_FNOISE,
     RP_FPEAK,
+    RP_GAIN,
+    RP_H2,
+    RP_H3,
     RP_HEAD,
     RP_KSTOP,
     RP_MC_RAMP,
@@ -38,12 +50,16 @@ from design.plants.rig_twin_kernel import (
     RP_NSUB,
     RP_PELVIS,
     RP_Q,
+    RP_REAL,
     RP_SCALE0,
     RP_SCALE1,
     RP_SHOULDER,
+    RP_SQ_RHO,
+    RP_TAU_RMS,
     RP_TAUACT,
     RP_TAUTH,
     RP_TRAVEL,
+    RP_W_RHO,
     RX_RNG,
     RX_SAT,
     RX_STOP,
@@ -54,12 +70,14 @@ from design.plants.rig_twin_kernel import (
 from fitting.errors import InputError
 from fitting.files import read_json
 from fitting.models import MechanicalSystem
+from fitting.units import GRAVITY_M_S2
 
 FS_HZ = 1000.0
 RIG_SENSORS = ("seat_pan", "pelvis", "shoulder", "head")
 RIG_TWIN_TOML = Path(__file__).with_name("rig_twin.toml")
 OCCUPANT_MASS_RANGE_KG = (40.0, 120.0)
-IDENTIFICATION_COMMAND_RMS_N = 100.0   # white force demand for identifying S (N)
+IDENTIFICATION_COMMAND_RMS_N = 100.0   # white force demand for identifying S (N), ideal twin
+REALISMS = ("validated", "ideal")
 
 
 def rig_linear_system(occupant_mass, damping, stiffness, seat_damping, seat_stiffness,
@@ -252,6 +270,40 @@ def _scalar_parameters(cfg: dict, occ: Occupant, schedule, damper_drift_per_s: f
     }
 
 
+def sensor_volts_per_m_s2(cfg: dict) -> float:
+    """The xPC input volts per m/s^2 of an accelerometer channel (validated twin)."""
+    val = cfg["validated"]
+    return float(val["sensitivity_v_per_g"]) * float(val["conditioner_gain"]) / GRAVITY_M_S2
+
+
+def _realism_parameters(cfg: dict, measurement_noise: bool, fs_hz: float) -> dict[int, float]:
+    """The ``RP_*`` slots of the validated twin's effects (``rig_twin.toml`` [validated],
+    [calibration]); the noise and quantisation of the sensors are replaced by its own."""
+    val = cfg["validated"]
+    dt = 1.0 / fs_hz
+    vmax = float(val["dac_range_v"])
+    adc_step = 2.0 * float(val["adc_range_v"]) / 2.0 ** int(val["adc_bits"])
+    return {
+        RP_REAL: 1.0,
+        RP_GAIN: float(cfg["actuator"]["count"]) * float(val["drive_gain_n_per_v"]),
+        RP_DAC_Q: 2.0 * vmax / 2.0 ** int(val["dac_bits"]),
+        RP_DAC_MAX: vmax,
+        RP_FNOISE: float(val["force_noise_rms_n"]),
+        RP_TAU_RMS: float(cfg["calibration"]["table_delay_wander_rms_s"]),
+        RP_AMP_RMS: float(val["table_amplitude_wander_rms"]),
+        RP_W_RHO: math.exp(-2 * math.pi * float(val["table_wander_corner_hz"]) * dt),
+        RP_H2: float(val["table_h2_per_m_s2"]),
+        RP_H3: float(val["table_h3_per_m_s2_sq"]),
+        RP_SQ_RHO: math.exp(-dt / 1.0),
+        RP_FLOOR_RMS: float(val["table_floor_rms_m_s2"]),
+        RP_FLOOR_RHO: math.exp(-2 * math.pi * float(val["table_floor_corner_hz"]) * dt),
+        RP_FG: float(val["guide_friction_n"]),
+        RP_DELTA_G: float(val["guide_presliding_m"]),
+        RP_FB: float(val["backlash_force_n"]),
+        RP_Q: adc_step / sensor_volts_per_m_s2(cfg) if measurement_noise else 0.0,
+    }
+
+
 def _parameter_vector(cfg: dict, occ: Occupant, empty: bool, head: dict[int, float],
                       fs_hz: float) -> np.ndarray:
     """Scalars, anti-aliasing filter, continuous (A, B) and the sampled [Ad | Bd] per mass
@@ -260,6 +312,7 @@ def _parameter_vector(cfg: dict, occ: Occupant, empty: bool, head: dict[int, flo
     n = body.mass_kg.shape[0]
     sus = cfg["suspension"]
     params = np.zeros(RP_ARRAYS)
+    params[RP_GAIN] = 1.0
     for key, value in head.items():
         params[key] = value
     b, a = scipy.signal.butter(2, float(cfg["measurement"]["antialias_cutoff_hz"]), fs=fs_hz)
@@ -290,6 +343,7 @@ def rig_twin(
     measurement_noise: bool = True,
     config: dict | None = None,
     occupant_parameters: dict | None = None,
+    realism: str | None = None,
 ) -> Plant:
     """Build the rig-twin plant.
 
@@ -303,6 +357,8 @@ def rig_twin(
     measurement_noise : False switches off accelerometer noise and quantisation.
     config : parsed TOML (default: ``rig_twin.toml``).
     occupant_parameters : parameters of the 5-DOF model instead of the shipped fit.
+    realism : "validated" (the rig's imperfections of the TOML's [validated], command in V) or
+        "ideal" (the linear-limit twin, command in N); default: the TOML's ``realism``.
     """
     cfg = config or load_rig_parameters()
     fs_hz = float(cfg.get("fs_hz", FS_HZ))
@@ -314,6 +370,19 @@ def rig_twin(
     schedule = _mass_schedule(occ, empty, occupant_mass_kg, mass_change, cfg, fs_hz)
     _check_seat_couplings(occ)
     head = _scalar_parameters(cfg, occ, schedule, damper_drift_per_s, measurement_noise, fs_hz)
+    realism = str(cfg.get("realism", "validated")) if realism is None else realism
+    if realism not in REALISMS:
+        raise InputError(f"rig-twin: realism must be one of {', '.join(REALISMS)}, "
+                         f"got {realism!r}")
+    validated = realism == "validated"
+    facts = {"realism": realism}
+    if validated:
+        head.update(_realism_parameters(cfg, measurement_noise, fs_hz))
+        val = cfg["validated"]
+        facts.update(online_noise_variance=float(val["online_noise_variance"]),
+                     sensor_v_per_m_s2=sensor_volts_per_m_s2(cfg),
+                     drive_gain_n_per_v=head[RP_GAIN],
+                     calibrated=dict(cfg["calibration"]))
     n = occ.system.mass_kg.shape[0]
     misc = rig_misc_offset(n)
     return Plant(
@@ -321,12 +390,14 @@ def rig_twin(
         code=CODE,
         fs_hz=fs_hz,
         sensor_names=RIG_SENSORS,
-        command_unit="N",
-        command_limit=head[RP_FPEAK],
+        command_unit=str(cfg["validated"]["command_unit"]) if validated else "N",
+        command_limit=head[RP_DAC_MAX] if validated else head[RP_FPEAK],
         kernel=rig_twin_kernel,
         params=_parameter_vector(cfg, occ, empty, head, fs_hz),
         initial_state=np.zeros(rig_state_size(n)),
-        identification_command_rms=IDENTIFICATION_COMMAND_RMS_N,
+        identification_command_rms=(
+            math.sqrt(float(cfg["validated"]["identification_noise_variance"])) if validated
+            else IDENTIFICATION_COMMAND_RMS_N),
         identification_base_rms=1.0,
         sensor_noise_rms=head[RP_NOISE],
         noise_state_index=misc + RX_RNG,
@@ -336,11 +407,13 @@ def rig_twin(
             "occupant_mass_kg": 0.0 if empty else schedule[0] * occ.total_mass_kg,
             "mass_change": None if mass_change is None else list(mass_change),
             "damper_drift_per_s": float(damper_drift_per_s),
-            "command_limit": head[RP_FPEAK],
+            "command_limit": head[RP_DAC_MAX] if validated else head[RP_FPEAK],
             "continuous_force_n": head[RP_FCONT],
+            **facts,
         },
     )
 
 
 KIND = register_plant(PlantKind("rig-twin", rig_twin,
-                                "the active seat of thesis chapter 5 with an occupant"))
+                                "the active seat of thesis chapter 5 with an occupant "
+                                "(realism: validated, default, or ideal)"))
