@@ -30,9 +30,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="rig twin of the rig scenarios: validated (the default of "
                        "rig_twin.toml) or ideal (the linear limit); default: the TOML's")
     bench.set_defaults(handler=_benchmark)
-    cal = subparsers.add_parser("calibrate", help="rig-twin calibration report (chapter 5)")
+    cal = subparsers.add_parser(
+        "calibrate", help="rig-twin calibration: chapter 5 report, --fit, --validate")
     cal.add_argument("--json", action="store_true",
                      help="print the report as JSON (default: a text summary)")
+    what = cal.add_mutually_exclusive_group()
+    what.add_argument("--fit", action="store_true",
+                      help="fit the validated twin's calibrated parameter to thesis 8.2 "
+                      "(6 Hz, path 1, off-line, 30 dB) and compare with the shipped value")
+    what.add_argument("--validate", action="store_true",
+                      help="the validation table: thesis vs the validated twin, held-out "
+                      "results predicted with the shipped calibration")
     cal.set_defaults(handler=_calibrate)
     rec = subparsers.add_parser(
         "record", help="simulate a plant and write a rig recording (sysid CSV format)")
@@ -91,6 +99,10 @@ def _benchmark(args: argparse.Namespace) -> int:
 
 
 def _calibrate(args: argparse.Namespace) -> int:
+    if args.fit:
+        return _calibrate_fit(args.json)
+    if args.validate:
+        return _calibrate_validate(args.json)
     from design.plants.calibration import calibration_report
 
     report = calibration_report()
@@ -109,6 +121,31 @@ def _calibrate(args: argparse.Namespace) -> int:
     print(f"with the dummy: first resonance {first:.1f}"
           f" Hz (base 0.1 g), {report['dummy_first_resonance_force_hz']:.1f} Hz (actuator force)"
           f" (thesis: below 10 Hz) -> {'ok' if report['dummy_ok'] else 'NOT MET'}")
+    return 0
+
+
+def _calibrate_fit(as_json: bool) -> int:
+    from design.plants.rig_twin import load_rig_parameters
+    from design.plants.validation import TARGET_DB, fit_calibration
+
+    shipped = dict(load_rig_parameters()["calibration"])
+    fitted = fit_calibration()
+    if as_json:
+        print(json.dumps({"fitted": fitted, "shipped": shipped}, indent=2))
+        return 0
+    print(f"fitted to thesis 8.2.1 (6 Hz, path 1, off-line, {TARGET_DB:g} dB at the seat pan):")
+    for name, value in fitted.items():
+        same = "same as shipped" if shipped.get(name) == value else \
+            f"shipped {shipped.get(name)}"
+        print(f"  {name} = {value:g} ({same})")
+    return 0
+
+
+def _calibrate_validate(as_json: bool) -> int:
+    from design.plants.validation import format_validation, validation_rows
+
+    table = validation_rows()
+    print(json.dumps(table, indent=2) if as_json else format_validation(table))
     return 0
 
 

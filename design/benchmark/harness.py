@@ -23,6 +23,7 @@ from design.benchmark.identification import identify_paths
 from design.benchmark.record import build_record
 from design.closed_loop import run_closed_loop
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
+from design.controllers.online import OnlineOptions, with_identification_noise
 from design.plants import Plant, build_plant
 from design.scenarios import SCENARIOS, Scenario, base_signal, get_scenario
 from fitting.errors import InputError
@@ -111,14 +112,13 @@ def design_for(scenario: str | Scenario, controller: str, seed: int, base_rms: f
 
 
 def _plant_levels(options, plant: Plant):
-    """The plant's own on-line identification noise (``online_noise_variance`` in its
-    description, command unit^2: the thesis's 0.4 V^2 on the validated rig twin) for a kind
-    whose options take ``aux_noise_variance``; other options unchanged."""
+    """On-line modelling at the plant's own identification noise (``online_noise_variance``
+    in its description, command unit^2: the thesis's 0.4 V^2 on the validated rig twin), with
+    the on-line step rule (:func:`design.controllers.online.with_identification_noise`)."""
     variance = plant.description.get("online_noise_variance")
-    if variance is None or "aux_noise_variance" not in {f.name for f in
-                                                         dataclasses.fields(options)}:
+    if variance is None or not isinstance(options, OnlineOptions):
         return options
-    return dataclasses.replace(options, aux_noise_variance=float(variance))
+    return with_identification_noise(options, variance)
 
 
 def with_realism(scenario: Scenario, realism: str | None) -> Scenario:

@@ -14,7 +14,10 @@ a = (1 + sin phi) / (1 - sin phi), Kc = |G| / sqrt(a); it is discretised by
 PI: Kp = kappa / |S(f0)| with kappa = 0.5, Ki = Kp 2 pi (f0 / 10) / fs (integral corner a
 decade below f0); kappa is halved until the loop with the S_hat FIR is stable (roots of
 (1 - z^-1) + S_hat(z) (Kp (1 - z^-1) + Ki) inside the unit circle).
-``settings`` "table-6.2" uses the thesis's rig values for f0 in 2, 4, 6, 8 Hz as printed.
+``settings`` "table-6.2" uses the thesis's rig values for f0 in 2, 4, 6, 8 Hz as printed;
+"section-6.3.2" the values of the five-harmonic test (lead (z - 0.995)/(z - 0.001), gain 800,
+P 1, I 0.1). The thesis's gains act on the xPC's volts: with error and reference in another
+unit (m/s^2), ``input_v_per_unit`` (V per unit of the inputs) multiplies K, Kp and Ki.
 
 Kind-specific ``params``: [8] K, [9] Tz, [10] Tp, [11] Kp, [12] Ki.
 Kind-specific ``state``: [2] x(n-1), [3] feedforward output y_ff(n-1), [4] integrator I.
@@ -51,6 +54,8 @@ CODE = 5  # kernel code of ffpi (params[0])
 FF_K, FF_TZ, FF_TP, FF_KP, FF_KI = 8, 9, 10, 11, 12
 ST_XPREV, ST_YFF, ST_INT = 2, 3, 4
 MAX_PHASE_RAD = math.radians(80.0)
+SECTION_6_3_2 = (0.995, 0.001, 800.0, 1.0, 0.1)   # thesis 6.3.2: zero, pole, K, P, I
+SETTINGS = ("rule", "table-6.2", "section-6.3.2")
 
 
 @cached_kernel()
@@ -136,8 +141,12 @@ def pi_loop_stable(taps: np.ndarray, kp: float, ki: float) -> bool:
     return bool(np.max(np.abs(np.roots(poly))) < 1.0)
 
 
-def design_ffpi(secondary, primary, frequencies_hz, *, settings: str = "rule") -> tuple[dict, dict]:
-    """Return (coefficients, notes) of a FF+PI controller (see the module docstring)."""
+def design_ffpi(secondary, primary, frequencies_hz, *, settings: str = "rule",
+                input_v_per_unit: float = 1.0) -> tuple[dict, dict]:
+    """Return (coefficients, notes) of a FF+PI controller (see the module docstring).
+
+    ``input_v_per_unit`` (V per unit of error and reference) scales the thesis's settings.
+    """
     fs = float(secondary.fs_hz)
     taps = np.asarray(secondary.taps, dtype=float)
     if frequencies_hz is None:
@@ -151,6 +160,9 @@ def design_ffpi(secondary, primary, frequencies_hz, *, settings: str = "rule") -
             raise InputError(f"frequencies_hz: Table 6.2 has no row for {f0:g} Hz ({printed})")
         tz, tp, k, kp, ki = rows[f0]
         notes = {"rule": "thesis Table 6.2 (rig values as printed)"}
+    elif settings == "section-6.3.2":
+        tz, tp, k, kp, ki = SECTION_6_3_2
+        notes = {"rule": "thesis 6.3.2 five-harmonic settings (as printed)"}
     elif settings == "rule":
         if primary is None:
             raise InputError("primary: ffpi needs --primary (the feedforward is -P/S)")
@@ -172,7 +184,11 @@ def design_ffpi(secondary, primary, frequencies_hz, *, settings: str = "rule") -
         notes = {"rule": "lead-lag matched to -P/S at f0 (bilinear, pre-warped); PI kappa rule",
                  "kappa": kappa, "target_response": [(-p0 / s0).real, (-p0 / s0).imag]}
     else:
-        raise InputError(f"settings: must be 'rule' or 'table-6.2', got {settings!r}")
+        raise InputError(f"settings: must be one of {', '.join(SETTINGS)}, got {settings!r}")
+    if settings != "rule":
+        scale = finite_number(input_v_per_unit, "input_v_per_unit", positive=True)
+        k, kp, ki = k * scale, kp * scale, ki * scale
+        notes["input_v_per_unit"] = scale
     coefficients = {
         "design_frequency_hz": f0,
         "settings": settings,
@@ -190,16 +206,21 @@ class FfpiOptions(DesignOptions):
     Attributes
     ----------
     frequencies_hz : the design frequency (the first is used).
-    settings : "rule" (lead-lag matched to -P/S, PI by the kappa rule) or "table-6.2".
+    settings : "rule" (lead-lag matched to -P/S, PI by the kappa rule), "table-6.2" or
+        "section-6.3.2" (the thesis's rig settings).
+    input_v_per_unit : V per unit of error and reference for the thesis's settings (their
+        gains act on the xPC's volts; 1.0: the inputs are in V).
     """
 
     frequencies_hz: tuple[float, ...] | None = None
     settings: str = "rule"
+    input_v_per_unit: float = 1.0
 
 
 def design(secondary, primary, options: FfpiOptions) -> tuple[dict, dict]:
     """Registry entry: :func:`design_ffpi` with ``options``."""
-    return design_ffpi(secondary, primary, options.frequencies_hz, settings=options.settings)
+    return design_ffpi(secondary, primary, options.frequencies_hz, settings=options.settings,
+                       input_v_per_unit=options.input_v_per_unit)
 
 
 def _default_weight_limit(coefficients: dict, options: FfpiOptions) -> float:

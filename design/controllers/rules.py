@@ -17,6 +17,15 @@ Broadband FXLMS (FIR of Lw taps on the measured reference): normalised step
 mu(n) = mu_bar / (Lw P_x'(n) + floor), eq. 7.21 bound mu_bar < 2; an absolute step mu is checked
 against 2 / (Lw P_x') with P_x' = reference_rms^2 sum(S_hat^2) (white reference).
 
+On-line modelling with a large auxiliary noise (the thesis's 0.4 V^2 on the rig): the noise is
+most of the error, and it drives the narrow-band weights. With the rule above a sub-controller's
+misadjustment (the excess error power of its weight noise, relative to the broadband error power,
+M = mu tr(R) / 2) is alpha / 2 = 1 / (tau fs), and that excess lies within about 1 / (pi tau)
+of the tone, i.e. in its spectral peak. The on-line rule fixes M instead of tau:
+tau = 1 / (M fs) with M = ``ONLINE_MISADJUSTMENT`` = 5e-4 (the weight noise 33 dB below the
+error's broadband power): tau = 2 s at 1 kHz for every tone, the same rate for every tone as
+the thesis's per-tone step sizes (Tables 8.2-8.3) aimed at through |S(f)|.
+
 The thesis's own step sizes (Tables 7.1, 8.1-8.3 and section 8.2) are available by name; they
 were tuned for the thesis's rig and signal scaling, so they are checked against the bound of
 the S_hat at hand like any other absolute step.
@@ -34,6 +43,7 @@ from fitting.errors import InputError
 from fitting.shipped import dataset_path
 
 DEFAULT_TIME_CONSTANT_S = 0.25
+ONLINE_MISADJUSTMENT = 5e-4
 NO_GAIN_FRACTION = 1e-3
 
 THESIS_STEP_SIZES_CSV = "thesis_step_sizes.csv"
@@ -55,6 +65,13 @@ def alpha_for_time_constant(time_constant_s: float, fs_hz: float) -> float:
     if not time_constant_s * fs_hz > 1.0:
         raise InputError(f"time_constant_s: must exceed one sample, got {time_constant_s:g}")
     return 2.0 / (time_constant_s * fs_hz)
+
+
+def time_constant_for_misadjustment(misadjustment: float, fs_hz: float) -> float:
+    """Return tau = 1 / (M fs) (s), the normalised rule's time constant of misadjustment M."""
+    if not 0.0 < misadjustment < 0.5:
+        raise InputError(f"misadjustment: must be in (0, 0.5), got {misadjustment:g}")
+    return 1.0 / (misadjustment * fs_hz)
 
 
 def secondary_gain(taps: np.ndarray, fs_hz: float, frequencies_hz) -> np.ndarray:
