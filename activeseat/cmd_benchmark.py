@@ -49,11 +49,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     rec.add_argument("--occupant", default="model", choices=["model", "dummy", "empty"],
                      help="rig-twin occupant: fitted 5-DOF model (default), 55 kg dummy, or "
                      "empty seat")
+    rec.add_argument("--twin", choices=["validated", "ideal"],
+                     help="rig-twin realism: validated (command in V) or ideal (command in "
+                     "N); default: rig_twin.toml's")
     rec.add_argument("--duration-s", type=float, default=20.0,
                      help="length of the recording in s (default 20; ignored with --base)")
     rec.add_argument("--command-rms", type=float, default=0.0,
                      help="white noise on the actuator command, in the plant's command unit "
-                     "(N for rig-twin; default 0)")
+                     "(V for the validated rig-twin, N for the ideal; default 0)")
     rec.add_argument("--base-rms", type=float, default=0.0,
                      help="white base acceleration in m/s^2 (default 0)")
     rec.add_argument("--base", help="base acceleration from a recording CSV (e.g. of "
@@ -164,8 +167,11 @@ def _record(args: argparse.Namespace) -> int:
     options = {}
     if args.plant == "rig-twin":
         options["occupant"] = None if args.occupant == "empty" else args.occupant
+        options["realism"] = args.twin
     elif args.occupant != "model":
         raise InputError(f"--occupant: {args.plant} has no occupant")
+    elif args.twin is not None:
+        raise InputError(f"--twin: {args.plant} is not the rig twin")
     plant = build_plant(args.plant, **options)
     rng = np.random.default_rng(args.seed)
     if args.base:

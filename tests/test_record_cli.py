@@ -9,8 +9,8 @@ from sysid.timeseries import read_recording
 
 def test_record_rig_twin_white_command_is_identifiable(tmp_path):
     out = tmp_path / "rig.csv"
-    assert main(["record", "--command-rms", "100", "--duration-s", "4", "--seed", "3",
-                 "--out", str(out)]) == 0
+    assert main(["record", "--twin", "ideal", "--command-rms", "100", "--duration-s", "4",
+                 "--seed", "3", "--out", str(out)]) == 0
     recording = read_recording(out)
     assert recording.fs_hz == 1000.0
     assert set(recording.channels) >= {"base_accel", "command", "seat_pan", "pelvis",
@@ -18,6 +18,16 @@ def test_record_rig_twin_white_command_is_identifiable(tmp_path):
     assert recording.units["command"] == "N"
     path = identify_path(recording, "command", "seat_pan", "fir", taps=128)
     assert path.fit_percent > 90.0
+
+
+def test_record_validated_twin_is_in_volts(tmp_path):
+    out = tmp_path / "rig.csv"
+    assert main(["record", "--command-rms", "0.63", "--duration-s", "4", "--seed", "3",
+                 "--out", str(out)]) == 0
+    recording = read_recording(out)
+    assert recording.units["command"] == "V" and recording.units["seat_pan"] == "m/s^2"
+    path = identify_path(recording, "command", "seat_pan", "fir", taps=128)
+    assert path.fit_percent > 80.0
 
 
 def test_record_thesis_sim_from_an_excitation_file(tmp_path):

@@ -173,13 +173,17 @@ def _table_motion(pstate, pparams, misc, demand):
 
 
 @cached_kernel(fastmath=_FASTMATH, inline="always")
-def _drive_input(pstate, pparams, misc, command):
+def _drive_input(pstate, pparams, misc, ith, command):
     """The xPC output to the drives: D/A range and quantisation (command unit), the drive's
-    gain to total force (N per command unit) and its white force noise."""
+    gain to total force (N per command unit) and its white force noise. A sample clipped at
+    the D/A range counts as saturated (once: the drive's own limit counts it when the thermal
+    fold-back is active)."""
     if not np.isfinite(command):
         return command
     vmax = pparams[RP_DAC_MAX]
     c = min(max(command, -vmax), vmax)
+    if c != command and math.sqrt(max(pstate[ith], 0.0)) <= pparams[RP_FCONT]:
+        pstate[misc + RX_SAT] += 1.0
     q = pparams[RP_DAC_Q]
     if q > 0.0:
         c = q * np.floor(c / q + 0.5)
@@ -333,7 +337,7 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
         drift = 0.1
     if pparams[RP_REAL] > 0.0:
         base_accel_m_s2 = _table_motion(pstate, pparams, misc, base_accel_m_s2)
-        command = _drive_input(pstate, pparams, misc, command)
+        command = _drive_input(pstate, pparams, misc, m + N_INPUTS + 1, command)
     demand = _drive_force_demand(pstate, pparams, misc, m + N_INPUTS + 1, command)
     pstate[m] = base_accel_m_s2
     pstate[m + 1] = demand
