@@ -279,10 +279,14 @@ def _headline_section(results: dict) -> Section:
     section = Section("The thesis's headline numbers beside ours")
     section.paragraphs.append(
         "Thesis values are from the rig with the 55 kg dummy (chapters 6 and 8); ours from the "
-        "rig twin in this run. 'appears' applies the stated criterion to this run's number: "
-        "where a finding does not appear, the table says NO; nothing is tuned to make it appear. "
-        "The twin's sensor noise and nonlinearity are milder than the rig's, so its deep "
-        "notches (60-75 dB) are an upper bound on what the rig would show, not a prediction.")
+        "validated rig twin (rig-twin, realism = \"validated\": table wander and distortion, "
+        "guide friction and backlash, the drive in volts, thesis-level on-line identification "
+        "noise; one parameter calibrated on thesis 8.2.1, see `activeseat calibrate "
+        "--validate` for the held-out validation table) in this run; numbers are lock-in tone "
+        "attenuations (the records also hold the thesis's spectral-peak measure, "
+        "attenuation_peak_db). 'appears' applies the stated criterion to this run's number: "
+        "where a finding does not appear, the table says NO; nothing is tuned to make it "
+        "appear. The ideal twin (realism = \"ideal\") gives the linear limit instead.")
     section.tables.append(("Headline results", headline_findings(results)))
     return section
 

@@ -17,6 +17,14 @@ head], each through a 2nd-order Butterworth anti-aliasing filter (its 1 kHz bili
 equivalent), white noise and quantisation. The noise is Gaussian (polar method on the
 xorshift64* generator of :mod:`design.noise` kept in ``pstate``), so a run depends on its seed
 only.
+
+The validated twin (``RP_REAL`` = 1; ``rig_twin.toml`` [validated]) adds, in this order per
+sample: the table's actual acceleration from the demanded base (delay and amplitude wander,
+distortion, broadband floor: :func:`_table_motion`), the command through the D/A (range,
+16-bit step) and the drive's gain (N per V) with its force noise (:func:`_drive_input`), and in
+the non-linear force on the pan the guide friction (a second Dahl element) and the backlash
+dead zone of the actuator force. With ``RP_REAL`` = 0 none of it runs and no extra random
+number is drawn: the ideal twin is bit for bit the twin of before.
 """
 
 from __future__ import annotations
