@@ -30,10 +30,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="seed of the excitation and sensor noise (default 0)")
     bench.add_argument("--out", help="BENCH.json to write (default: none, table only)")
     bench.add_argument("--plots", help="folder for the plots of each run (default: none)")
+    bench.add_argument("--twin", choices=["validated", "ideal"],
+                       help="rig twin of the rig scenarios: validated (the default of "
+                       "rig_twin.toml) or ideal (the linear limit); default: the TOML's")
     bench.set_defaults(handler=_benchmark)
-    cal = subparsers.add_parser("calibrate", help="rig-twin calibration report (chapter 5)")
+    cal = subparsers.add_parser(
+        "calibrate", help="rig-twin calibration: chapter 5 report, --fit, --validate")
     cal.add_argument("--json", action="store_true",
                      help="print the report as JSON (default: a text summary)")
+    what = cal.add_mutually_exclusive_group()
+    what.add_argument("--fit", action="store_true",
+                      help="fit the validated twin's calibrated parameter to thesis 8.2 "
+                      "(6 Hz, path 1, off-line, 30 dB) and compare with the shipped value")
+    what.add_argument("--validate", action="store_true",
+                      help="the validation table: thesis vs the validated twin, held-out "
+                      "results predicted with the shipped calibration")
     cal.set_defaults(handler=_calibrate)
     rec = subparsers.add_parser(
         "record", help="simulate a plant and write a rig recording (sysid CSV format)")
@@ -42,11 +53,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     rec.add_argument("--occupant", default="model", choices=["model", "dummy", "empty"],
                      help="rig-twin occupant: fitted 5-DOF model (default), 55 kg dummy, or "
                      "empty seat")
+    rec.add_argument("--twin", choices=["validated", "ideal"],
+                     help="rig-twin realism: validated (command in V) or ideal (command in "
+                     "N); default: rig_twin.toml's")
     rec.add_argument("--duration-s", type=float, default=20.0,
                      help="length of the recording in s (default 20; ignored with --base)")
     rec.add_argument("--command-rms", type=float, default=0.0,
                      help="white noise on the actuator command, in the plant's command unit "
-                     "(N for rig-twin; default 0)")
+                     "(V for the validated rig-twin, N for the ideal; default 0)")
     rec.add_argument("--base-rms", type=float, default=0.0,
                      help="white base acceleration in m/s^2 (default 0)")
     rec.add_argument("--base", help="base acceleration from a recording CSV (e.g. of "
@@ -70,7 +84,8 @@ def _benchmark(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise InputError(f"--seed: must be >= 0, got {args.seed}")
     names = benchmark.suite_names() if args.scenario == "all" else (args.scenario,)
-    scenarios = [benchmark.resolve_scenario(s, args.plant) for s in names]
+    scenarios = [benchmark.with_realism(benchmark.resolve_scenario(s, args.plant), args.twin)
+                 for s in names]
     controllers = benchmark.controller_names() if args.controller == "all" else (args.controller,)
     for c in controllers:
         benchmark.check_controller(c)
@@ -97,6 +112,10 @@ def _benchmark(args: argparse.Namespace) -> int:
 
 
 def _calibrate(args: argparse.Namespace) -> int:
+    if args.fit:
+        return _calibrate_fit(args.json)
+    if args.validate:
+        return _calibrate_validate(args.json)
     from design.plants.calibration import calibration_report
 
     report = calibration_report()
@@ -118,6 +137,31 @@ def _calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _calibrate_fit(as_json: bool) -> int:
+    from design.plants.rig_twin import load_rig_parameters
+    from design.plants.validation import TARGET_DB, fit_calibration
+
+    shipped = dict(load_rig_parameters()["calibration"])
+    fitted = fit_calibration()
+    if as_json:
+        print(json.dumps({"fitted": fitted, "shipped": shipped}, indent=2))
+        return 0
+    print(f"fitted to thesis 8.2.1 (6 Hz, path 1, off-line, {TARGET_DB:g} dB at the seat pan):")
+    for name, value in fitted.items():
+        same = "same as shipped" if shipped.get(name) == value else \
+            f"shipped {shipped.get(name)}"
+        print(f"  {name} = {value:g} ({same})")
+    return 0
+
+
+def _calibrate_validate(as_json: bool) -> int:
+    from design.plants.validation import format_validation, validation_rows
+
+    table = validation_rows()
+    print(json.dumps(table, indent=2) if as_json else format_validation(table))
+    return 0
+
+
 def _record(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -133,8 +177,11 @@ def _record(args: argparse.Namespace) -> int:
     options = {}
     if args.plant == "rig-twin":
         options["occupant"] = None if args.occupant == "empty" else args.occupant
+        options["realism"] = args.twin
     elif args.occupant != "model":
         raise InputError(f"--occupant: {args.plant} has no occupant")
+    elif args.twin is not None:
+        raise InputError(f"--twin: {args.plant} is not the rig twin")
     plant = build_plant(args.plant, **options)
     rng = np.random.default_rng(args.seed)
     if args.base:

@@ -24,6 +24,7 @@ from design.benchmark.identification import identify_paths
 from design.benchmark.record import build_record
 from design.closed_loop import NO_COMMAND_PATH, command_path, run_closed_loop
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
+from design.controllers.online import OnlineOptions, with_identification_noise
 from design.plants import Plant, build_plant, resolve_plant
 from design.scenarios import Scenario, base_signal, get_scenario, shipped_scenarios
 from fitting.errors import InputError
@@ -142,9 +143,27 @@ def design_for(scenario: str | Scenario, controller: str, seed: int, base_rms: f
     scenario = resolve_scenario(scenario)
     kind = controller_kind(controller)
     secondary, primary, _ = scenario_paths(scenario, int(seed))
-    limit = scenario_plant(scenario).command_limit
-    options = kind.benchmark_options(scenario, float(base_rms), float(limit))
-    return design_controller(controller, secondary, primary, options)
+    plant = scenario_plant(scenario)
+    options = kind.benchmark_options(scenario, float(base_rms), float(plant.command_limit))
+    return design_controller(controller, secondary, primary, _plant_levels(options, plant))
+
+
+def _plant_levels(options, plant: Plant):
+    """On-line modelling at the plant's own identification noise (``online_noise_variance``
+    in its description, command unit^2: the thesis's 0.4 V^2 on the validated rig twin), with
+    the on-line step rule (:func:`design.controllers.online.with_identification_noise`)."""
+    variance = plant.description.get("online_noise_variance")
+    if variance is None or not isinstance(options, OnlineOptions):
+        return options
+    return with_identification_noise(options, variance)
+
+
+def with_realism(scenario: Scenario, realism: str | None) -> Scenario:
+    """The scenario on the rig twin of ``realism`` ("validated", "ideal"; None: unchanged)."""
+    if realism is None or scenario.plant != "rig-twin":
+        return scenario
+    return dataclasses.replace(scenario, plant_options={**scenario.plant_options,
+                                                        "realism": realism})
 
 
 @dataclass(frozen=True)
