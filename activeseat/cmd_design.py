@@ -3,9 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from design.controllers import kinds
-from design.export import FORMATS, design_from_files, export, load_controller, write_controller
+from design.export import (
+    FORMATS,
+    PHASE_MARGIN_WARNING_DEG,
+    design_from_files,
+    export,
+    load_controller,
+    write_controller,
+)
 from fitting.errors import InputError
 
 
@@ -45,6 +53,18 @@ def _design(args: argparse.Namespace) -> int:
                                    command_limit=args.command_limit, **options)
     write_controller(args.out, controller)
     print(f"wrote {args.out} ({args.controller}, fs {controller.fs_hz:g} Hz)")
+    phase = controller.config["design"].get("secondary_phase_uncertainty", {})
+    if phase.get("available"):
+        for f, u, m in zip(phase["frequency_hz"], phase["phase_uncertainty_deg"],
+                           phase["margin_to_90_deg"], strict=True):
+            print(f"S_hat phase uncertainty at {f:g} Hz: +-{u:.1f} deg (95 %), margin to the "
+                  f"90 deg FXLMS limit {m:.1f} deg")
+        if phase["warning"]:
+            print(f"activeseat: warning: the phase uncertainty of S_hat leaves less than "
+                  f"{PHASE_MARGIN_WARNING_DEG:g} deg to the 90 deg limit: identify S with more "
+                  "data or a stronger excitation", file=sys.stderr)
+    else:
+        print(f"S_hat phase uncertainty: not available ({phase.get('reason', 'unknown')})")
     return 0
 
 

@@ -9,7 +9,8 @@
    ``Runtime.load`` and run in closed loop against the rig twin;
 4. benchmark: the scenario suite for those four and fxlms-broadband (BENCH.json, key plots);
 5. the section 7.6 reproduction (on-line identification);
-6. ``report.html``: every number in it comes from this run.
+6. the shipped sweep (occupant mass 40-120 kg x fxlms, lqg) on the embedded Dask cluster;
+7. ``report.html``: every number in it comes from this run.
 """
 
 from __future__ import annotations
@@ -148,15 +149,30 @@ def run_identification_stage(out_dir: str | Path, quick: bool = False, seed: int
     return summary
 
 
+def write_plant_file(out_dir: Path, identification: dict, command_limit: float) -> Path:
+    """The PLANT.toml of the identified S and P (a user's seat as the workbench sees it)."""
+    paths = {role: Path(p).resolve() for role, p in identification["paths"].items()}
+    text = (f'kind = "identified"\n'
+            f'description = "the rig twin as identified from its white-noise recordings"\n'
+            f'secondary = "{paths["secondary"]}"\nprimary = "{paths["primary"]}"\n'
+            f"command_limit = {command_limit!r}\n")
+    return atomic_write_bytes(out_dir / "PLANT.toml", text.encode("utf-8"))
+
+
 def run_design_stage(out_dir: str | Path, identification: dict, seed: int = 0) -> dict:
     """Design the shipped controllers on the identified files, export them, and run each
-    exported CONTROLLER.json (``Runtime.load``) in closed loop against the rig twin."""
+    exported CONTROLLER.json (``Runtime.load``) twice: on the plant identified from the files
+    (the prediction a user gets from their recordings) and on the rig twin itself (what the
+    loop then achieves)."""
     t0 = time.perf_counter()
     out = Path(out_dir) / "controllers"
     paths = identification["paths"]
     scenario = get_scenario(IDENTIFICATION_SCENARIO)
     command_limit = benchmark.scenario_plant(scenario).command_limit
-    summary: dict = {"controllers": {}}
+    plant_file = write_plant_file(Path(out_dir) / "identification", identification,
+                                  float(command_limit))
+    on_files = benchmark.resolve_scenario(scenario, str(plant_file))
+    summary: dict = {"controllers": {}, "plant_file": str(plant_file)}
     for kind in SHIPPED_CONTROLLERS:
         controller = design_from_files(kind, paths["secondary"], paths["primary"],
                                        frequencies_hz=list(DESIGN_FREQUENCIES_HZ),
@@ -165,11 +181,13 @@ def run_design_stage(out_dir: str | Path, identification: dict, seed: int = 0) -
         files["c-header"] = export(controller, "c-header", out / f"{kind}.h")
         files["mat"] = export(controller, "mat", out / f"{kind}.mat")
         shipped = Runtime.load(files["json"]).controller
-        record = benchmark.simulate_run(IDENTIFICATION_SCENARIO, kind, seed,
-                                        controller=shipped).record
+        record = benchmark.simulate_run(scenario, kind, seed, controller=shipped).record
+        predicted = benchmark.simulate_run(on_files, kind, seed, controller=shipped).record
         summary["controllers"][kind] = {
             "files": {k: str(v) for k, v in files.items()},
             "closed_loop": record,
+            "predicted": predicted,
+            "phase_uncertainty": shipped.config["design"]["secondary_phase_uncertainty"],
         }
     summary["wall_s"] = round(time.perf_counter() - t0, 2)
     return summary
@@ -199,6 +217,32 @@ def run_benchmark_stage(out_dir: str | Path, quick: bool = False, seed: int = 0)
             "wall_s": round(time.perf_counter() - t0, 2)}
 
 
+SHIPPED_SWEEP = "sweeps/occupant-mass.toml"
+
+
+def run_sweep_stage(out_dir: str | Path, quick: bool = False) -> dict:
+    """The shipped sweep (occupant mass 40-120 kg x fxlms, lqg) on the embedded Dask cluster;
+    its summary table and plots (``quick``: not run, it starts a cluster of worker processes)."""
+    if quick:
+        return {"run": False, "reason": "not run with --quick (it starts a Dask cluster)"}
+    from design.sweep.engine import EngineOptions, run_sweep
+    from design.sweep.spec import load_sweep
+    from design.sweep.summary import sweep_report
+    from fitting.shipped import dataset_path
+
+    t0 = time.perf_counter()
+    out = Path(out_dir) / "sweep"
+    spec = dataset_path(SHIPPED_SWEEP)
+    outcome = run_sweep(load_sweep(spec), out, EngineOptions(resume=out.exists(),
+                                                            progress=False))
+    report = sweep_report(out, out / "plots")
+    return {"run": True, "spec": str(spec), "results": str(out / "results"),
+            "cases": outcome.cases, "failed": outcome.failed,
+            "table": report.table.to_dict(orient="records"),
+            "plots": [str(p) for p in report.plots],
+            "wall_s": round(time.perf_counter() - t0, 2)}
+
+
 def run_reproduction_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
     """Section 7.6: off-line and on-line identification of the thesis's S(s), LMS vs FBLMS."""
     t0 = time.perf_counter()
@@ -221,6 +265,7 @@ def run_all(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
         ("design", lambda: run_design_stage(out_dir, results["identification"], seed=seed)),
         ("benchmark", lambda: run_benchmark_stage(out_dir, quick=quick, seed=seed)),
         ("reproduction", lambda: run_reproduction_stage(out_dir, quick=quick, seed=seed)),
+        ("sweep", lambda: run_sweep_stage(out_dir, quick=quick)),
     ]
     results: dict = {}
     with tqdm(stages, desc="activeseat run", unit="stage") as bar:
@@ -247,6 +292,7 @@ def _summary(results: dict) -> dict:
         "design": results["design"],
         "benchmark": {k: v for k, v in results["benchmark"].items() if k != "table"},
         "reproduction": results["reproduction"],
+        "sweep": results["sweep"],
         "report": results["report"],
     }
 

@@ -6,6 +6,7 @@ import base64
 import html
 import io
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import pandas as pd
 
@@ -155,6 +156,35 @@ def _design_section(design: dict) -> Section:
     return section
 
 
+def _prediction_section(design: dict) -> Section:
+    section = Section("Predicted from the recordings, achieved by the loop")
+    section.paragraphs.append(
+        "The rig twin's white-noise recordings are treated as a user's: the plant identified "
+        f"from them ({design['plant_file']}: S and P as FIR models, sensor noise from P's "
+        "residual) predicts each exported controller's attenuation on rig-single-6hz-sp1; the "
+        "twin's own closed loop gives the achieved value. The bound is the attenuation of the "
+        "best causal linear feedforward filter from the base accelerometer on the same run "
+        "(least-squares Wiener solution through S, 256 taps), on each plant.")
+    rows = {}
+    for kind, entry in design["controllers"].items():
+        achieved, predicted = entry["closed_loop"], entry["predicted"]
+        sensor = achieved["error_sensor"]
+        rows[kind] = {
+            "predicted 6 Hz dB": predicted["attenuation_db"]["error"]["6"],
+            "achieved 6 Hz dB": achieved["attenuation_db"][sensor]["6"],
+            "difference dB": (predicted["attenuation_db"]["error"]["6"]
+                              - achieved["attenuation_db"][sensor]["6"]),
+            "bound, identified plant dB": predicted["bound_db"]["error"]["6"],
+            "bound, twin dB": achieved["bound_db"][sensor]["6"],
+            "S_hat phase +- (95 %) deg": (entry["phase_uncertainty"]["phase_uncertainty_deg"][0]
+                                          if entry["phase_uncertainty"].get("available")
+                                          else None),
+        }
+    section.tables.append(("Prediction from files against the twin's closed loop",
+                           pd.DataFrame.from_dict(rows, orient="index")))
+    return section
+
+
 def _benchmark_section(bench: dict) -> Section:
     section = Section("Controller benchmark (scenario suite)")
     section.paragraphs.append(
@@ -189,6 +219,21 @@ def _reproduction_section(reproduction: dict) -> Section:
     section.tables.append(("Misalignment and phase error", pd.DataFrame(reproduction["records"])))
     section.figures.append(("S and its estimates (Figures 7.9, 7.11)",
                             _read_png(reproduction["plot"])))
+    return section
+
+
+def _sweep_section(sweep: dict) -> Section:
+    section = Section("Sweep: occupant mass 40-120 kg (Dask)")
+    if not sweep.get("run"):
+        section.paragraphs.append(f"The shipped sweep was {sweep.get('reason', 'not run')}.")
+        return section
+    section.paragraphs.append(
+        f"{sweep['cases']} closed-loop cases of {sweep['spec']} on the embedded Dask cluster "
+        f"({sweep['failed']} failed), one Parquet row each under {sweep['results']}: the "
+        "quantiles of attenuation at the error sensor, command peak and saturation per "
+        "controller and factor level.")
+    section.tables.append(("Sweep summary", pd.DataFrame(sweep["table"])))
+    section.figures.extend((Path(p).stem, _read_png(p)) for p in sweep["plots"])
     return section
 
 
@@ -303,6 +348,8 @@ def report_sections(results: dict) -> list[Section]:
         _fitting_section(results["fitting"]),
         _identification_section(results["identification"]),
         _design_section(results["design"]),
+        _prediction_section(results["design"]),
         _benchmark_section(results["benchmark"]),
         _reproduction_section(results["reproduction"]),
+        _sweep_section(results["sweep"]),
     ]

@@ -134,8 +134,53 @@ def design_from_files(kind: str, secondary_path, primary_path=None, **options) -
         units["error"] = recorded[secondary.output]
     if primary is not None and _recorded_units(primary).get(primary.input):
         units["reference"] = _recorded_units(primary)[primary.input]
-    return design_controller(kind, secondary, primary, units=units,
-                             provenance={"inputs": inputs}, **options)
+    controller = design_controller(kind, secondary, primary, units=units,
+                                   provenance={"inputs": inputs}, **options)
+    document = controller.config
+    document["design"]["secondary_phase_uncertainty"] = secondary_phase_uncertainty(
+        secondary, _target_frequencies(document["coefficients"]))
+    return Controller(document)
+
+
+PHASE_LIMIT_DEG = 90.0          # FXLMS converges while |phase(S / S_hat)| < 90 deg at a tone
+PHASE_MARGIN_WARNING_DEG = 30.0
+
+
+def _target_frequencies(coefficients: dict) -> list[float]:
+    """The controller's target frequencies (Hz), when it has fixed or nominal ones."""
+    if coefficients.get("frequencies_hz") is not None:
+        return [float(f) for f in np.atleast_1d(coefficients["frequencies_hz"])]
+    if coefficients.get("design_frequency_hz") is not None:
+        return [float(coefficients["design_frequency_hz"])]
+    if coefficients.get("harmonics") is not None and coefficients.get("fundamental_hz"):
+        return [float(h) * float(coefficients["fundamental_hz"])
+                for h in coefficients["harmonics"]]
+    return []
+
+
+def secondary_phase_uncertainty(secondary, frequencies_hz: list[float]) -> dict:
+    """The 95 % phase uncertainty of S_hat at each target, from the coherence of the
+    identification recording (``sysid.spectra.phase_confidence_deg``), and the margin it leaves
+    to the 90 deg FXLMS limit. ``available`` is False (with the reason) when the recording
+    cannot be read or the controller has no fixed targets."""
+    from sysid.lab_files import read_measurement
+    from sysid.spectra import phase_confidence_deg
+
+    source = getattr(secondary, "data_path", "")
+    if not frequencies_hz:
+        return {"available": False, "reason": "no fixed target frequencies"}
+    if not source or not Path(source).is_file():
+        return {"available": False, "reason": f"identification recording {source!r} not found"}
+    try:
+        recording = read_measurement(source, [secondary.input, secondary.output])
+        result = phase_confidence_deg(recording.channel(secondary.input),
+                                      recording.channel(secondary.output), recording.fs_hz,
+                                      frequencies_hz)
+    except InputError as error:
+        return {"available": False, "reason": str(error)}
+    margins = [PHASE_LIMIT_DEG - u for u in result["phase_uncertainty_deg"]]
+    return {"available": True, **result, "margin_to_90_deg": margins,
+            "warning": min(margins) < PHASE_MARGIN_WARNING_DEG}
 
 
 def _recorded_units(model) -> dict:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import signal
+from scipy import signal, stats
 
 from fitting.errors import InputError
 
@@ -168,3 +168,26 @@ def amplitude_dependence(stepped: SteppedSine) -> list[dict]:
             "spread_percent": float(100 * (mags.max() - mags.min()) / mags.mean()),
         })
     return out
+
+
+def phase_confidence_deg(x: np.ndarray, y: np.ndarray, fs_hz: float, frequencies_hz,
+                         confidence: float = 0.95) -> dict:
+    """Half-width (deg) of the ``confidence`` interval of the phase of H1 at each frequency.
+
+    Bendat and Piersol, *Random Data* (4th ed.), eq. 9.52: the standard deviation of the
+    phase of an H1 estimate is sqrt(1 - gamma^2) / (|gamma| sqrt(2 n_d)) rad, with gamma^2 the
+    coherence and n_d the number of averages; n_d is counted without the Welch overlap (the
+    overlapping segments are not independent), which errs on the wide side. Returns
+    ``frequency_hz``, ``phase_uncertainty_deg``, ``coherence``, ``averages``, ``confidence``.
+    """
+    estimate = frf_estimates(x, y, fs_hz)
+    nperseg = estimate.settings["nperseg"]
+    averages = max(np.asarray(x).size // nperseg, 1)
+    z = float(stats.norm.ppf(0.5 + 0.5 * confidence))
+    bins = [int(np.argmin(np.abs(estimate.frequency_hz - f))) for f in frequencies_hz]
+    gamma2 = np.clip(estimate.coherence[bins], 1e-12, 1.0)
+    sigma = np.sqrt(1.0 - gamma2) / (np.sqrt(gamma2) * np.sqrt(2.0 * averages))
+    return {"frequency_hz": [float(f) for f in frequencies_hz],
+            "phase_uncertainty_deg": [float(v) for v in np.degrees(z * sigma)],
+            "coherence": [float(g) for g in gamma2], "averages": int(averages),
+            "confidence": float(confidence)}

@@ -1,14 +1,33 @@
 """The optimum beside each result: what the best causal linear feedforward filter from the base
-(reference) accelerometer would reach on the same run's signals.
+(reference) signal would reach on the same run's signals.
 
-With the reference x (the base accelerometer, with its sensor noise), the uncontrolled error
-d and the plant's secondary path S, the filtered reference is r = S x, and the best causal FIR
-w of ``BOUND_TAPS`` taps minimises ||d + R w||^2 over the evaluation window (R the convolution
-matrix of r, filled with r before the window): the Wiener solution by least squares
-(``scipy.linalg.lstsq``). The residual e = d + R w, measured at each target exactly as the
-controller's attenuation is (:func:`design.metrics.attenuation_db`), gives ``bound_db``. It is
-the bound of any linear time-invariant feedforward controller on that window; a controller that
-beats it by more than the estimation noise means S or the window is wrong.
+With the reference x, the uncontrolled error d and the plant's secondary path S, the filtered
+reference is r = S x, and the best causal FIR w of ``BOUND_TAPS`` taps minimises
+||d + R w||^2 (R the convolution matrix of r): the Wiener solution by least squares (normal
+equations with a ridge of ``RIDGE`` times the mean diagonal, for the rank-deficient case of a
+tonal reference). Two filters are fitted per target and the better one counts (each is a
+realisable causal filter, so the better one is still at most the optimum): the least-squares
+filter over the whole band, and the one fitted to d and r band-passed to ``BAND_HZ`` around the
+target (``scipy.signal.sosfiltfilt``, the same filter on both, so the relation e = d + R w is
+kept): the best filter for that target's band rather than a compromise over the spectrum (a
+narrow-band controller needs the right response at its target only). The reference
+is the base excitation itself, without the accelerometer's noise: a narrow-band controller does
+not filter the measured base but synthesises noise-free sines at its targets, so the noisy
+accelerometer would not bound it, while the noise-free base bounds both kinds. The residual
+e = d + R w, measured at each target exactly as the controller's attenuation is
+(:func:`design.metrics.attenuation_db`), gives two numbers per sensor and target:
+
+- ``bound_db``: w fitted in the evaluation window itself, the optimum of any linear
+  time-invariant feedforward filter on those very signals: an upper bound. For a pure tone it
+  also cancels the sensor noise's component at the target, and is then very large (a tone
+  through a linear plant can be cancelled completely; only non-stationarity or non-linearity
+  limits it).
+- ``bound_out_of_sample_db``: w fitted on the part of the segment before the window (after
+  ``SETTLE_S``; in-sample when that part is shorter than ``MIN_TRAIN_S``) and applied in the
+  window: what a fixed filter fitted on earlier data reaches, limited by the sensor noise at the
+  target. An adaptive narrow-band controller tracks within its bandwidth (it acts as a feedback
+  notch at the error sensor) and can beat this number; it cannot beat ``bound_db`` by more than
+  the estimation noise unless S or the window is wrong.
 """
 
 from __future__ import annotations
@@ -21,20 +40,38 @@ from design import metrics
 from design.benchmark.record import frequency_key
 
 BOUND_TAPS = 256
+RIDGE = 1e-8
+BAND_HZ = 1.0           # half-width of the band around each target
+SETTLE_S = 1.0          # start of the training part after the segment's start (transient)
+MIN_TRAIN_S = 2.0       # a shorter training part: fit in the window itself
 
 
-def wiener_residual(d: np.ndarray, r: np.ndarray, lo: int, hi: int,
-                    taps: int = BOUND_TAPS) -> np.ndarray:
-    """e = d + R w on [lo, hi) with the least-squares causal FIR w of ``taps`` taps."""
+def _convolution(r: np.ndarray, lo: int, hi: int, taps: int) -> np.ndarray:
     lags = np.arange(lo, hi)[:, None] - np.arange(taps)[None, :]
-    conv = np.where(lags >= 0, r[np.clip(lags, 0, None)], 0.0)
-    w = scipy.linalg.lstsq(conv, -d[lo:hi], lapack_driver="gelsy", check_finite=False)[0]
-    return d[lo:hi] + conv @ w
+    return np.where(lags >= 0, r[np.clip(lags, 0, None)], 0.0)
 
 
-def bound_db(scenario, plant, exc, off: np.ndarray, reference: np.ndarray,
-             secondary_taps: dict[str, np.ndarray], switch_on: int) -> dict:
-    """``bound_db[sensor][target]`` for every sensor with a known S (see the module docstring).
+def wiener_residual(d: np.ndarray, r: np.ndarray, train: tuple[int, int],
+                    window: tuple[int, int], taps: int = BOUND_TAPS,
+                    band: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """e = d + R w on ``window`` with the least-squares causal FIR w of ``taps`` taps fitted
+    on ``train`` (sample ranges [lo, hi)); ``band`` = (d, r) band-passed for the fit."""
+    d_fit, r_fit = band if band is not None else (d, r)
+    fit = _convolution(r_fit, *train, taps)
+    gram = fit.T @ fit
+    gram[np.diag_indices(taps)] += RIDGE * max(float(np.trace(gram)) / taps, 1e-300)
+    w = scipy.linalg.solve(gram, -(fit.T @ d_fit[train[0]:train[1]]), assume_a="pos",
+                           check_finite=False)
+    return d[window[0]:window[1]] + _convolution(r, *window, taps) @ w
+
+
+
+
+
+def bound_db(scenario, plant, exc, off: np.ndarray, secondary_taps: dict[str, np.ndarray],
+             switch_on: int) -> dict:
+    """``{"bound_db": {sensor: {target: dB}}, "bound_out_of_sample_db": {...}}`` for every
+    sensor with a known S (see the module docstring).
 
     ``secondary_taps`` maps a sensor to the FIR of S (command -> that sensor); the windows are
     those of the record (the last ``evaluate_s`` of each segment, after switch-on).
@@ -42,15 +79,26 @@ def bound_db(scenario, plant, exc, off: np.ndarray, reference: np.ndarray,
     fs = plant.fs_hz
     broadband = scenario.broadband_band_hz is not None
     nwin = int(scenario.evaluate_s * fs)
-    out: dict[str, dict[str, float]] = {}
+    out: dict[str, dict[str, dict[str, float]]] = {"bound_db": {},
+                                                    "bound_out_of_sample_db": {}}
     for sensor, taps in secondary_taps.items():
         c = plant.sensor_index(sensor)
-        r = scipy.signal.lfilter(np.asarray(taps, dtype=float), [1.0], reference)
-        out[sensor] = {}
+        r = scipy.signal.lfilter(np.asarray(taps, dtype=float), [1.0], exc.base_m_s2)
+        for key in out:
+            out[key][sensor] = {}
         for seg, (lo, hi) in zip(scenario.segments, exc.segment_bounds, strict=True):
             w0 = max(hi - nwin, lo, switch_on)
-            residual = wiener_residual(off[:, c], r, w0, hi)
+            train = (lo + int(SETTLE_S * fs), hi - nwin)
+            if train[1] - train[0] < MIN_TRAIN_S * fs:
+                train = (w0, hi)
             for f in seg.frequencies_hz:
-                out[sensor][frequency_key(f)] = metrics.attenuation_db(
-                    off[w0:hi, c], residual, fs, f, broadband)
+                sos = scipy.signal.butter(2, [max(f - BAND_HZ, 0.05), f + BAND_HZ],
+                                          btype="band", fs=fs, output="sos")
+                band = (scipy.signal.sosfiltfilt(sos, off[:, c]), scipy.signal.sosfiltfilt(sos, r))
+                for key, fit in (("bound_db", (w0, hi)), ("bound_out_of_sample_db", train)):
+                    out[key][sensor][frequency_key(f)] = max(
+                        metrics.attenuation_db(off[w0:hi, c],
+                                               wiener_residual(off[:, c], r, fit, (w0, hi),
+                                                               band=bands), fs, f, broadband)
+                        for bands in (None, band))
     return out

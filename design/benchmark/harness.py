@@ -123,8 +123,7 @@ def _optimum(scenario: Scenario, seed: int) -> dict:
     plant = scenario_plant(scenario)
     exc = base_signal(scenario, seed, plant.fs_hz)
     taps = scenario_paths(scenario, seed)[2]
-    return bound_db(scenario, plant, exc, uncontrolled(scenario, seed),
-                    reference_signal(plant, exc.base_m_s2, seed), taps,
+    return bound_db(scenario, plant, exc, uncontrolled(scenario, seed), taps,
                     round(scenario.switch_on_s * plant.fs_hz))
 
 
@@ -135,7 +134,8 @@ uncontrolled = _ContentCache(_uncontrolled_run)
 """The plant's outputs without control (same base and sensor noise as the controlled run),
 shared by every controller of a (scenario, seed); read-only."""
 optimum = _ContentCache(_optimum)
-"""``bound_db`` of a (scenario, seed): the causal Wiener optimum (:mod:`.bound`)."""
+"""``bound_db`` and ``bound_out_of_sample_db`` of a (scenario, seed): the causal Wiener optimum
+(:mod:`.bound`)."""
 
 
 def design_for(scenario: str | Scenario, controller: str, seed: int, base_rms: float):
@@ -228,7 +228,7 @@ def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
     off = uncontrolled(scenario, seed)
     record = build_record(scenario, controller_name, seed, plant, exc, off, on, commands,
                           plant.counters(pstate), ctrl, switch_on)
-    record["bound_db"] = optimum(scenario, seed)
+    record.update(optimum(scenario, seed))
     record["bound_taps"] = BOUND_TAPS
     if secondary_error is not None:
         record["secondary_error"] = {"gain_db": float(secondary_error[0]),

@@ -60,7 +60,8 @@ class Plant:
     name, code : registered kind and its kernel's dispatch code (0: a foreign kernel).
     fs_hz : sampling rate (Hz).
     sensor_names : the outputs, in the kernel's order.
-    command_unit : unit of the command (e.g. "N" for a force demand).
+    command_unit : unit of the command (e.g. "N" for a force demand; "" when not known, e.g.
+        an identified path whose recording gave none).
     command_limit : the largest command the actuator takes, in ``command_unit``.
     kernel : the one-sample numba kernel.
     params, initial_state : flat float64 constants and state at rest.
@@ -136,7 +137,9 @@ class Plant:
         outputs = self.simulate(base_accel_m_s2, command, seed)
         channels = {"base_accel": np.asarray(base_accel_m_s2, dtype=float),
                     "command": np.asarray(command, dtype=float)}
-        units = {"base_accel": "m/s^2", "command": self.command_unit}
+        units = {"base_accel": "m/s^2"}
+        if self.command_unit:
+            units["command"] = self.command_unit
         for k, name in enumerate(self.sensor_names):
             channels[name] = outputs[:, k]
             units[name] = "1" if self.command_unit == "1" else "m/s^2"

@@ -160,7 +160,7 @@ def identified_plant(file: str | Path) -> Plant:
         code=CODE,
         fs_hz=float(secondary.fs_hz),
         sensor_names=("error",),
-        command_unit=str(secondary.units.get(secondary.input, "") or "command unit"),
+        command_unit=str(secondary.units.get(secondary.input, "")),
         command_limit=spec["command_limit"],
         kernel=identified_kernel,
         params=params,
