@@ -16,6 +16,7 @@ from activeseat import (
     cmd_check,
     cmd_design,
     cmd_fit,
+    cmd_robustness,
     cmd_sweep,
     cmd_sysid,
     pipeline,
@@ -41,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     subparsers = parser.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
     for module in (pipeline, cmd_fit, cmd_sysid, cmd_check, cmd_design, cmd_benchmark,
-                   cmd_sweep):
+                   cmd_sweep, cmd_robustness):
         module.register(subparsers)
     return parser
 
