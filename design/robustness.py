@@ -27,10 +27,10 @@ error only rescales the step. Two things move the edge of a real loop:
 - **S_hat is not S.** The grid's phase error is added to the plant's own; the loop sees the
   total phase error, nominal + angle(S_true / S_hat) at the target. An identified plant knows
   its true path (``Plant.true_secondary_taps``), so the header gives the model's phase error
-  and the edge in total phase error. The nonlinear rig twin has no single true path: the S_hat
-  identified at the white-noise level is not the tone's operating point (friction, backlash),
-  which shifts the edge in nominal phase error by an amount the header cannot state
-  (``model_phase_error_deg`` is null there).
+  and the edge in total phase error. The nonlinear rig twin has no single true path
+  (friction and backlash make its response depend on the amplitude, so the S_hat identified
+  with white noise need not be the tone's operating point): ``model_phase_error_deg`` is null
+  there and its edge is stated in nominal phase error only.
 
 Divergence (``diverged``, with its ``reasons``) is any of, after switch-on:
 
