@@ -27,6 +27,7 @@ from design import benchmark
 from design.benchmark.identification import IDENT_DURATION_S
 from design.benchmark.plots import write_plots
 from design.export import design_from_files, export, write_controller
+from design.robustness import robustness_map
 from design.runtime import Runtime
 from design.scenarios import get_scenario
 from fitting.compare import THESIS_MODEL, compare_models, format_table, target_data
@@ -159,7 +160,8 @@ def write_plant_file(out_dir: Path, identification: dict, command_limit: float) 
     return atomic_write_bytes(out_dir / "PLANT.toml", text.encode("utf-8"))
 
 
-def run_design_stage(out_dir: str | Path, identification: dict, seed: int = 0) -> dict:
+def run_design_stage(out_dir: str | Path, identification: dict, seed: int = 0,
+                     quick: bool = False) -> dict:
     """Design the shipped controllers on the identified files, export them, and run each
     exported CONTROLLER.json (``Runtime.load``) twice: on the plant identified from the files
     (the prediction a user gets from their recordings) and on the rig twin itself (what the
@@ -189,8 +191,28 @@ def run_design_stage(out_dir: str | Path, identification: dict, seed: int = 0) -
             "predicted": predicted,
             "phase_uncertainty": shipped.config["design"]["secondary_phase_uncertainty"],
         }
+    summary["robustness"] = run_robustness(Path(out_dir), out / "fxlms.json", plant_file,
+                                           quick=quick, seed=seed)
     summary["wall_s"] = round(time.perf_counter() - t0, 2)
     return summary
+
+
+def run_robustness(out_dir: Path, controller_file: Path, plant_file: Path, quick: bool,
+                   seed: int) -> dict:
+    """Robustness map of the exported fxlms on the plant identified from the files: gain
+    errors -6..6 dB (0 only with ``quick``) by phase errors -150..150 deg of the true S."""
+    from design.robustness import map_document, robustness_png, write_map_json
+
+    gains = (0.0,) if quick else (-6.0, -3.0, 0.0, 3.0, 6.0)
+    phases = tuple(float(p) for p in range(-150, 151, 30 if quick else 10))
+    result = robustness_map(controller_file, str(plant_file), IDENTIFICATION_SCENARIO, gains,
+                            phases, seed=seed)
+    folder = out_dir / "robustness"
+    path = write_map_json(folder / "ROBUST.json", result)
+    plot = atomic_write_bytes(folder / "ROBUST.png", robustness_png(result))
+    return {"path": str(path), "plot": str(plot), "stability_edge": result.stability_edge,
+            "textbook": map_document(result)["textbook"], "points": len(result.points),
+            "wall_s": result.wall_s}
 
 
 def run_benchmark_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
@@ -262,7 +284,8 @@ def run_all(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
     stages = [
         ("fitting", lambda: run_fitting_stage(out_dir, quick=quick)),
         ("identification", lambda: run_identification_stage(out_dir, quick=quick, seed=seed)),
-        ("design", lambda: run_design_stage(out_dir, results["identification"], seed=seed)),
+        ("design", lambda: run_design_stage(out_dir, results["identification"], seed=seed,
+                                            quick=quick)),
         ("benchmark", lambda: run_benchmark_stage(out_dir, quick=quick, seed=seed)),
         ("reproduction", lambda: run_reproduction_stage(out_dir, quick=quick, seed=seed)),
         ("sweep", lambda: run_sweep_stage(out_dir, quick=quick)),

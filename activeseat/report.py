@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from design.benchmark.table import format_bound
+
 
 @dataclass(frozen=True)
 class Section:
@@ -164,7 +166,10 @@ def _prediction_section(design: dict) -> Section:
         "residual) predicts each exported controller's attenuation on rig-single-6hz-sp1; the "
         "twin's own closed loop gives the achieved value. The bound is the attenuation of the "
         "best causal linear feedforward filter from the base accelerometer on the same run "
-        "(least-squares Wiener solution through S, 256 taps), on each plant.")
+        "(least-squares Wiener solution through S, 256 taps), on each plant; for a tone through "
+        "a linear plant it is unlimited (>150). The identified plant is linear and sees the "
+        "base as commanded: where the twin's table wander, friction and drive noise limit the "
+        "loop, the prediction from files is optimistic by the difference shown.")
     rows = {}
     for kind, entry in design["controllers"].items():
         achieved, predicted = entry["closed_loop"], entry["predicted"]
@@ -174,14 +179,26 @@ def _prediction_section(design: dict) -> Section:
             "achieved 6 Hz dB": achieved["attenuation_db"][sensor]["6"],
             "difference dB": (predicted["attenuation_db"]["error"]["6"]
                               - achieved["attenuation_db"][sensor]["6"]),
-            "bound, identified plant dB": predicted["bound_db"]["error"]["6"],
-            "bound, twin dB": achieved["bound_db"][sensor]["6"],
+            "bound, identified plant dB": format_bound(predicted["bound_db"]["error"]["6"]),
+            "bound, twin dB": format_bound(achieved["bound_db"][sensor]["6"]),
             "S_hat phase +- (95 %) deg": (entry["phase_uncertainty"]["phase_uncertainty_deg"][0]
                                           if entry["phase_uncertainty"].get("available")
                                           else None),
         }
     section.tables.append(("Prediction from files against the twin's closed loop",
                            pd.DataFrame.from_dict(rows, orient="index")))
+    robust = design["robustness"]
+    edge = robust["stability_edge"] or {}
+    sides = "; ".join(f"{side} side: stable to {edge[side]['stable_deg']} deg, diverged at "
+                      f"{edge[side]['diverged_deg']} deg" for side in ("negative", "positive")
+                      if side in edge)
+    section.paragraphs.append(
+        f"Robustness of the exported fxlms on the identified plant ({robust['points']} runs, "
+        f"{robust['path']}): the true S differs from S_hat by a gain and a phase at 6 Hz. "
+        f"Stability edge at 0 dB: {sides or 'not found in the grid'}. The textbook condition "
+        f"for slow adaptation is {robust['textbook']['condition']}.")
+    section.figures.append(("Robustness map (attenuation over gain and phase error of S)",
+                            _read_png(robust["plot"])))
     return section
 
 

@@ -46,9 +46,22 @@ SETTLE_S = 1.0          # start of the training part after the segment's start (
 MIN_TRAIN_S = 2.0       # a shorter training part: fit in the window itself
 
 
-def _convolution(r: np.ndarray, lo: int, hi: int, taps: int) -> np.ndarray:
-    lags = np.arange(lo, hi)[:, None] - np.arange(taps)[None, :]
-    return np.where(lags >= 0, r[np.clip(lags, 0, None)], 0.0)
+def _normal_equations(r: np.ndarray, d: np.ndarray, lo: int, hi: int,
+                      taps: int) -> tuple[np.ndarray, np.ndarray]:
+    """(R^T R, R^T d) of the convolution matrix R[n, k] = r[n - k], n in [lo, hi), without
+    forming R: the first row by dot products, then G[j, k] = G[j-1, k-1] + r[lo-j] r[lo-k]
+    - r[hi-j] r[hi-k] (r is zero before its start)."""
+    padded = np.concatenate([np.zeros(taps), r])
+    lagged = np.lib.stride_tricks.sliding_window_view(padded[lo + 1:hi + taps], hi - lo)[::-1]
+    gram = np.empty((taps, taps))
+    gram[0] = lagged @ padded[lo + taps:hi + taps]
+    k = np.arange(taps)
+    for j in range(1, taps):
+        gram[j, j:] = (gram[j - 1, j - 1:taps - 1]
+                       + padded[lo + taps - j] * padded[lo + taps - k[j:]]
+                       - padded[hi + taps - j] * padded[hi + taps - k[j:]])
+    upper = np.triu(gram)
+    return upper + np.triu(gram, 1).T, lagged @ d[lo:hi]
 
 
 def wiener_residual(d: np.ndarray, r: np.ndarray, train: tuple[int, int],
@@ -57,15 +70,13 @@ def wiener_residual(d: np.ndarray, r: np.ndarray, train: tuple[int, int],
     """e = d + R w on ``window`` with the least-squares causal FIR w of ``taps`` taps fitted
     on ``train`` (sample ranges [lo, hi)); ``band`` = (d, r) band-passed for the fit."""
     d_fit, r_fit = band if band is not None else (d, r)
-    fit = _convolution(r_fit, *train, taps)
-    gram = fit.T @ fit
+    gram, cross = _normal_equations(r_fit, d_fit, *train, taps)
     gram[np.diag_indices(taps)] += RIDGE * max(float(np.trace(gram)) / taps, 1e-300)
-    w = scipy.linalg.solve(gram, -(fit.T @ d_fit[train[0]:train[1]]), assume_a="pos",
-                           check_finite=False)
-    return d[window[0]:window[1]] + _convolution(r, *window, taps) @ w
-
-
-
+    w = scipy.linalg.solve(gram, -cross, assume_a="pos", check_finite=False)
+    lo, hi = window
+    start = max(lo - taps + 1, 0)
+    filtered = scipy.signal.lfilter(w, [1.0], r[start:hi])[lo - start:]
+    return d[lo:hi] + filtered
 
 
 def bound_db(scenario, plant, exc, off: np.ndarray, secondary_taps: dict[str, np.ndarray],

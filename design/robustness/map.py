@@ -60,10 +60,8 @@ neutral to first order and the outcome depends on the run length and the leakage
 from __future__ import annotations
 
 import dataclasses
-import io
 import math
 import os
-import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -71,20 +69,19 @@ from pathlib import Path
 import numpy as np
 
 from design.benchmark.harness import resolve_scenario, scenario_plant, simulate_run
-from design.benchmark.record import frequency_key
 from design.closed_loop import command_path
 from design.controllers import Controller
 from design.controllers.common import response_at
 from design.export import load_controller
+from design.robustness.grid import _check_grid
 from design.scenarios import Scenario
 from fitting.errors import InputError
-from fitting.files import atomic_write_bytes, atomic_write_json, sha256_of_file
+from fitting.files import atomic_write_json, sha256_of_file
 
 FORMAT = "activeseat-robustness"
 FORMAT_VERSION = 1
 DEFAULT_GAINS = "-6:6:3"
 DEFAULT_PHASES = "-150:150:10"
-MAX_GRID_POINTS = 10_000
 SETTLE_TIME_CONSTANTS = 40.0
 WEIGHT_FRACTION = 0.9
 SATURATION_FRACTION = 0.01
@@ -94,64 +91,8 @@ REFERENCES = ("Morgan, D. R. (1980) An analysis of multiple correlation cancella
               "Boucher, C. C., Elliott, S. J. and Nelson, P. A. (1991) Effect of errors in the "
               "plant model on the performance of algorithms for adaptive feedforward control, "
               "IEE Proc. F 138(4), 313-319")
-_NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")
 
 
-# ------------------------------------------------------------------------------ the grid
-def _grid_number(text: str, option: str) -> float:
-    item = text.strip()
-    if not _NUMBER.match(item):
-        raise InputError(f"{option}: {item!r} is not a number")
-    return float(item)
-
-
-def parse_grid(text: str, option: str = "grid") -> tuple[float, ...]:
-    """The values of a grid: ``start:stop:step`` (stop included when on the grid) or a comma
-    list (``-90,0,90``), in the option's unit (dB or deg).
-
-    Raises
-    ------
-    InputError (one line, naming ``option``) for an empty grid, a step of 0 or of the wrong
-    sign, non-numbers, repeated values or more than ``MAX_GRID_POINTS`` values.
-    """
-    text = str(text).strip()
-    if not text:
-        raise InputError(f"{option}: the grid is empty")
-    if ":" in text:
-        parts = text.split(":")
-        if len(parts) != 3:
-            raise InputError(f"{option}: {text!r}: expected start:stop:step")
-        start, stop, step = (_grid_number(p, option) for p in parts)
-        if step == 0:
-            raise InputError(f"{option}: {text!r}: the step is 0")
-        if (stop - start) * step < 0:
-            raise InputError(f"{option}: {text!r}: the step goes away from stop "
-                             "(wrong sign), the grid has no points")
-        count = math.floor((stop - start) / step + 1e-9) + 1
-        if count > MAX_GRID_POINTS:
-            raise InputError(f"{option}: {text!r}: {count} points (at most {MAX_GRID_POINTS})")
-        values = tuple(round(start + i * step, 9) for i in range(count))
-    else:
-        values = tuple(_grid_number(p, option) for p in text.split(","))
-        if len(set(values)) != len(values):
-            raise InputError(f"{option}: {text!r}: a value is repeated")
-        if len(values) > MAX_GRID_POINTS:
-            raise InputError(f"{option}: {len(values)} points (at most {MAX_GRID_POINTS})")
-    return values
-
-
-def _check_grid(values, option: str) -> tuple[float, ...]:
-    out = tuple(float(v) for v in values)
-    if not out:
-        raise InputError(f"{option}: the grid is empty")
-    if not all(math.isfinite(v) for v in out):
-        raise InputError(f"{option}: values must be finite")
-    if len(set(out)) != len(out):
-        raise InputError(f"{option}: a value is repeated")
-    return tuple(sorted(out))
-
-
-# ------------------------------------------------------------------------------ results
 @dataclass(frozen=True)
 class RobustnessPoint:
     """One grid point.
@@ -528,63 +469,3 @@ def map_document(result: RobustnessMap) -> dict:
 def write_map_json(path: str | os.PathLike, result: RobustnessMap) -> Path:
     """Write ROBUST.json atomically."""
     return atomic_write_json(path, map_document(result))
-
-
-def robustness_png(result: RobustnessMap) -> bytes:
-    """The map as a PNG, two panels over phase error (x) and gain error (y): the error
-    sensor's tone attenuation at the target (as in BENCH.json) and its r.m.s. attenuation
-    (which sees a residual that has moved off the target), diverged points marked, the
-    +-90 deg lines drawn (dashed: +-90 deg of total phase error, where the model's own phase
-    error is known)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.colors
-    import matplotlib.pyplot as plt
-
-    sensor = result.scenario["error_sensor"]
-    key = frequency_key(result.target_hz)
-    gains, phases = result.gains_db, result.phases_deg
-    panels = ((f"tone attenuation at {key} Hz, {sensor} (dB)",
-               lambda p: p.attenuation_db.get(sensor, {}).get(key)),
-              (f"r.m.s. attenuation, {sensor} (dB)", lambda p: p.rms_attenuation_db))
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True)
-    bad = [p for p in result.points if p.diverged]
-    for ax, (label, value_of) in zip(axes, panels, strict=True):
-        grid = np.full((len(gains), len(phases)), np.nan)
-        for p in result.points:
-            value = value_of(p)
-            if value is not None and math.isfinite(value):
-                grid[gains.index(p.gain_error_db), phases.index(p.phase_error_deg)] = value
-        finite = grid[np.isfinite(grid)]
-        lo = min(float(np.min(finite)) if finite.size else -1.0, -1.0)
-        hi = max(float(np.max(finite)) if finite.size else 1.0, 1.0)
-        mesh = ax.pcolormesh(phases, gains, grid, shading="nearest", cmap="RdYlGn",
-                             norm=matplotlib.colors.TwoSlopeNorm(0.0, lo, hi))
-        fig.colorbar(mesh, ax=ax, label=label)
-        ax.scatter([p.phase_error_deg for p in bad], [p.gain_error_db for p in bad],
-                   marker="x", color="black", s=22, label="diverged")
-        for x in (-90.0, 90.0):
-            ax.axvline(x, color="black", lw=1.0)
-            if result.model_phase_error_deg is not None:
-                ax.axvline(_wrap_deg(x - result.model_phase_error_deg), color="black",
-                           lw=1.0, ls="--")
-        ax.set_ylabel("gain error (dB)")
-        if bad:
-            ax.legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("phase error of the true S at the target (deg, nominal)"
-                        + ("; dashed: +-90 deg total" if result.model_phase_error_deg
-                           is not None else ""))
-    axes[0].set_title(f"{result.controller['kind']} on {result.plant['name']}, "
-                      f"{result.scenario['name']}, {result.target_hz:g} Hz, "
-                      f"{result.scenario['duration_s']:g} s runs", fontsize=9)
-    fig.tight_layout()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=90)
-    plt.close(fig)
-    return buffer.getvalue()
-
-
-def write_map_png(path: str | os.PathLike, result: RobustnessMap) -> Path:
-    """Write the map's PNG (:func:`robustness_png`) atomically."""
-    return atomic_write_bytes(path, robustness_png(result))
