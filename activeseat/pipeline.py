@@ -26,6 +26,8 @@ from design import benchmark
 from design.benchmark.identification import IDENT_DURATION_S
 from design.benchmark.plots import write_plots
 from design.export import design_from_files, export, write_controller
+from design.plants.validation import SEED as VALIDATION_SEED
+from design.plants.validation import validation_rows
 from design.runtime import Runtime
 from design.scenarios import get_scenario
 from fitting.compare import THESIS_MODEL, compare_models, format_table, target_data
@@ -212,6 +214,19 @@ def run_reproduction_stage(out_dir: str | Path, quick: bool = False, seed: int =
             "wall_s": round(time.perf_counter() - t0, 2)}
 
 
+def run_validation_stage(out_dir: str | Path, quick: bool = False) -> dict:
+    """The validated rig twin's held-out validation table (``activeseat calibrate --validate``,
+    seed 0: one seed, as the calibration); ``quick`` skips it (about 100 s) and says so."""
+    if quick:
+        return {"skipped": "not computed in a --quick run (about 100 s); run `activeseat "
+                           "calibrate --validate` or the full `activeseat run` for it"}
+    t0 = time.perf_counter()
+    table = validation_rows()
+    path = atomic_write_json(Path(out_dir) / "validation" / "VALIDATION.json", table)
+    return {**table, "path": str(path), "seeds": [VALIDATION_SEED],
+            "wall_s": round(time.perf_counter() - t0, 2)}
+
+
 def run_all(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
     """Every stage in order; write ``out_dir/report.html`` and ``out_dir/summary.json``."""
     t0 = time.perf_counter()
@@ -221,6 +236,7 @@ def run_all(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
         ("design", lambda: run_design_stage(out_dir, results["identification"], seed=seed)),
         ("benchmark", lambda: run_benchmark_stage(out_dir, quick=quick, seed=seed)),
         ("reproduction", lambda: run_reproduction_stage(out_dir, quick=quick, seed=seed)),
+        ("validation", lambda: run_validation_stage(out_dir, quick=quick)),
     ]
     results: dict = {}
     with tqdm(stages, desc="activeseat run", unit="stage") as bar:
@@ -247,6 +263,7 @@ def _summary(results: dict) -> dict:
         "design": results["design"],
         "benchmark": {k: v for k, v in results["benchmark"].items() if k != "table"},
         "reproduction": results["reproduction"],
+        "validation": results["validation"],
         "report": results["report"],
     }
 

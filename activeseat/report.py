@@ -291,6 +291,34 @@ def _headline_section(results: dict) -> Section:
     return section
 
 
+def _band(band) -> str:
+    lo, hi = band
+    return f"[{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}]"
+
+
+def _validation_section(validation: dict) -> Section:
+    section = Section("Validation of the rig twin (calibrated on one result, held-out rows)")
+    if "skipped" in validation:
+        section.paragraphs.append(f"Validation table: {validation['skipped']}.")
+        return section
+    n_held = sum(r["held_out"] for r in validation["rows"])
+    n_in = sum(r["within"] for r in validation["rows"] if r["held_out"])
+    section.paragraphs.append(
+        f"The validated twin with its calibrated value(s) frozen, against the thesis's results "
+        f"(seed {', '.join(str(s) for s in validation['seeds'])}; {validation['wall_s']} s): "
+        f"{n_in} of {n_held} held-out results within their band. A row OUT is a miss of the "
+        "twin; its cause is discussed in the README (section on the two twins). The same "
+        "table: `activeseat calibrate --validate [--json]`.")
+    calibrated = ", ".join(f"{k} = {v:g}" for k, v in validation["calibrated"].items())
+    table = pd.DataFrame(
+        [(r["result"], r["thesis"], r["twin"], _band(r["band"]),
+          r["unit"], "yes" if r["held_out"] else "no", "in" if r["within"] else "OUT")
+         for r in validation["rows"]],
+        columns=["result", "thesis", "twin", "band", "unit", "held out", "within"])
+    section.tables.append((f"Validation table (calibrated: {calibrated})", table))
+    return section
+
+
 def report_sections(results: dict) -> list[Section]:
     """The report's sections, built only from the results of one ``activeseat run``."""
     overview = Section("This run")
@@ -305,4 +333,5 @@ def report_sections(results: dict) -> list[Section]:
         _design_section(results["design"]),
         _benchmark_section(results["benchmark"]),
         _reproduction_section(results["reproduction"]),
+        _validation_section(results["validation"]),
     ]

@@ -11,12 +11,14 @@ import pytest
 
 from design import metrics
 from design.benchmark import with_realism
+from design.benchmark.harness import reference_signal, scenario_plant, table_base
 from design.controllers import design_controller, rules
 from design.controllers.online import OnlineOptions, with_identification_noise
 from design.plants import build_plant
 from design.plants.rig_twin_kernel import RP_GAIN, RP_REAL
+from design.plants.table import actual_base
 from design.plants.validation import _row, format_validation
-from design.scenarios import get_scenario
+from design.scenarios import base_signal, get_scenario
 from fitting.errors import InputError
 from sysid.paths import PathModel
 
@@ -31,8 +33,10 @@ def test_realism_option_and_units():
     assert twin.description["realism"] == "validated" and twin.command_unit == "V"
     assert twin.command_limit == 10.0
     assert twin.params[RP_GAIN] == pytest.approx(223.2)       # 2 x 111.6 N/V
-    assert twin.identification_command_rms == pytest.approx(math.sqrt(0.4))
-    assert twin.description["online_noise_variance"] == 0.4
+    # 0.4 N^2 per actuator (the xPC signal's unit, thesis 5.2.3) through 111.6 N/V
+    assert twin.identification_command_rms == pytest.approx(math.sqrt(0.4) / 111.6)
+    assert twin.description["online_noise_variance"] == pytest.approx(0.4 / 111.6**2)
+    assert twin.description["sensor_v_per_m_s2"] == pytest.approx(8.0 / 9.80665)
     with pytest.raises(InputError, match="realism"):
         build_plant("rig-twin", realism="perfect")
 
@@ -43,10 +47,33 @@ def test_validated_twin_is_seeded_and_imperfect():
     base = np.sin(2 * np.pi * 6.0 * np.arange(n) / FS)
     y0 = twin.simulate(base, np.zeros(n), seed=3)
     assert np.array_equal(y0, twin.simulate(base, np.zeros(n), seed=3))
-    assert not np.array_equal(y0, twin.simulate(base, np.zeros(n), seed=4))  # table wander
+    assert not np.array_equal(y0, twin.simulate(base, np.zeros(n), seed=4))  # drive noise
     ideal = build_plant("rig-twin", realism="ideal", measurement_noise=False)
     y_i = ideal.simulate(base, np.zeros(n), seed=3)
     assert np.array_equal(y_i, ideal.simulate(base, np.zeros(n), seed=4))   # no noise at all
+
+
+def test_table_motion_is_seeded_and_only_on_the_validated_twin():
+    twin = build_plant("rig-twin")
+    n = 20000
+    demand = np.sin(2 * np.pi * 6.0 * np.arange(n) / FS)
+    a = actual_base(twin, demand, 3)
+    assert np.array_equal(a, actual_base(twin, demand, 3))
+    assert not np.array_equal(a, actual_base(twin, demand, 4))
+    err = a - demand
+    assert 0.01 < np.std(err) < 0.5          # wander, distortion and floor, not a new signal
+    ideal = build_plant("rig-twin", realism="ideal")
+    assert np.array_equal(actual_base(ideal, demand, 3), demand)
+
+
+def test_reference_accelerometer_reads_the_table():
+    sc = get_scenario("rig-single-6hz-sp1")
+    twin = scenario_plant(sc)
+    base = table_base(twin, sc, 0)
+    ref = reference_signal(twin, base, 0)
+    demand = base_signal(sc, 0, FS).base_m_s2
+    assert np.std(ref - base) == pytest.approx(twin.sensor_noise_rms, rel=0.05)
+    assert np.std(base - demand) > 3 * twin.sensor_noise_rms   # the table's own error
 
 
 def test_dac_range_clips_the_command():
@@ -71,10 +98,12 @@ def test_peak_attenuation_measures_the_drop_and_counts_the_floor():
         metrics.peak_attenuation_db(off, on, FS, 900.0)
 
 
-def test_online_rule_at_thesis_noise():
-    assert rules.time_constant_for_misadjustment(rules.ONLINE_MISADJUSTMENT, FS) == 2.0
-    with pytest.raises(InputError):
-        rules.time_constant_for_misadjustment(0.0, FS)
+def test_online_rule_from_the_thesis_simulation_steps():
+    # Table 7.1 on-line 4/8/12 Hz and section 7.8.1 (6 Hz) on S(s) of eq. 7.36:
+    # 2 / (mu |S|^2 fs) = 10.2, 14.3, 17.5, 6.2 s; geometric mean 11.2 s
+    assert rules.online_time_constant_s() == pytest.approx(11.2, abs=0.05)
+    s6 = abs(1.2 * 157.0**2 / ((2j * np.pi * 6) ** 2 + 2 * 0.2 * 157 * 2j * np.pi * 6 + 157**2))
+    assert 2.0 / (2e-4 * s6**2 * FS) == pytest.approx(6.23, abs=0.01)
     options = with_identification_noise(OnlineOptions(command_limit=10.0,
                                                       frequencies_hz=(6.0,)), 0.4)
     taps = np.zeros(128)
@@ -83,8 +112,9 @@ def test_online_rule_at_thesis_noise():
     ctrl = design_controller("fxlms-online", path, None, options)
     online = ctrl.config["coefficients"]["online"]
     assert online["aux_noise_variance"] == 0.4
+    assert options.time_constant_s == rules.online_time_constant_s()
     fast = design_controller("fxlms-online", path, None,
-                             dataclasses.replace(options, misadjustment=None))
+                             dataclasses.replace(options, time_constant_s=0.25))
     assert ctrl.params.tolist() != fast.params.tolist()   # the slower time constant
 
 
@@ -111,6 +141,22 @@ def test_with_realism_only_touches_rig_scenarios():
     assert rig.plant_options["realism"] == "ideal"
     sim = get_scenario("sim-single-6hz")
     assert with_realism(sim, "ideal") is sim
+
+
+def test_adaptation_period_is_a_settling_time():
+    from design.plants.validation import adaptation_period_s
+
+    fs = 100.0
+    t = np.arange(int(40 * fs)) / fs
+    off = np.sin(2 * np.pi * 6.0 * t)
+    gain = np.where(t < 5.0, 1.0, np.where(t < 6.0, 0.01, np.where(t < 10.0, 0.5, 0.01)))
+    on = gain * off
+    sc = dataclasses.replace(get_scenario("rig-single-6hz-sp1"), switch_on_s=0.0,
+                             duration_s=40.0, evaluate_s=10.0)
+    data = dataclasses.make_dataclass("D", ["scenario", "fs_hz", "sensor_names", "off", "on"])(
+        sc, fs, ("seat_pan",), off[:, None], on[:, None])
+    # 40 dB first reached at 5-6 s, but it settles only after the relapse at 6-10 s
+    assert adaptation_period_s(data)[0] == pytest.approx(11.0, abs=1.0)
 
 
 def test_validation_rows_and_table():

@@ -26,6 +26,7 @@ from design.closed_loop import NO_COMMAND_PATH, command_path, run_closed_loop
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
 from design.controllers.online import OnlineOptions, with_identification_noise
 from design.plants import Plant, build_plant, resolve_plant
+from design.plants.table import actual_base
 from design.scenarios import Scenario, base_signal, get_scenario, shipped_scenarios
 from fitting.errors import InputError
 
@@ -105,16 +106,23 @@ def _identify(scenario: Scenario, seed: int):
     return identify_paths(plant, scenario.error_sensor, scenario.secondary_taps, seed)
 
 
+def table_base(plant: Plant, scenario: Scenario, seed: int) -> np.ndarray:
+    """The base acceleration the table really produces for the scenario's demand (m/s^2):
+    the demand itself, or the validated rig twin's table motion (:mod:`design.plants.table`)."""
+    return actual_base(plant, base_signal(scenario, seed, plant.fs_hz).base_m_s2, seed)
+
+
 def _uncontrolled_run(scenario: Scenario, seed: int) -> np.ndarray:
     plant = scenario_plant(scenario)
-    base = base_signal(scenario, seed, plant.fs_hz).base_m_s2
+    base = table_base(plant, scenario, seed)
     off = plant.simulate(base, np.zeros(base.size), seed=seed)
     off.setflags(write=False)
     return off
 
 
 def reference_signal(plant: Plant, base_m_s2: np.ndarray, seed: int) -> np.ndarray:
-    """The reference accelerometer: the base with the plant's sensor noise (seeded)."""
+    """The reference accelerometer on the table: the table's actual base acceleration
+    (:func:`table_base`) with the plant's sensor noise (seeded)."""
     rng = np.random.default_rng(int(seed) + 104729)
     return base_m_s2 + plant.sensor_noise_rms * rng.standard_normal(base_m_s2.size)
 
@@ -124,7 +132,7 @@ def _optimum(scenario: Scenario, seed: int) -> dict:
     exc = base_signal(scenario, seed, plant.fs_hz)
     taps = scenario_paths(scenario, seed)[2]
     return bound_db(scenario, plant, exc, uncontrolled(scenario, seed),
-                    reference_signal(plant, exc.base_m_s2, seed), taps,
+                    reference_signal(plant, table_base(plant, scenario, seed), seed), taps,
                     round(scenario.switch_on_s * plant.fs_hz))
 
 
@@ -204,7 +212,8 @@ def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
     plant = scenario_plant(scenario)
     fs = plant.fs_hz
     exc = base_signal(scenario, seed, fs)
-    reference = reference_signal(plant, exc.base_m_s2, seed)
+    base = table_base(plant, scenario, seed)
+    reference = reference_signal(plant, base, seed)
     if controller is None:
         ctrl = design_for(scenario, controller_name, seed, float(np.std(exc.base_m_s2)))
     elif controller.name != controller_name:
@@ -222,7 +231,7 @@ def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
         path = command_path(float(secondary_error[0]), float(secondary_error[1]),
                             scenario.segments[0].frequencies_hz[0], fs)
     on, commands, trace = run_closed_loop(
-        ctrl, plant, pstate, exc.base_m_s2, exc.fundamental_hz, reference,
+        ctrl, plant, pstate, base, exc.fundamental_hz, reference,
         plant.sensor_index(scenario.error_sensor), switch_on, record=(lo, hi),
         record_every=TRACE_EVERY, path=path)
     off = uncontrolled(scenario, seed)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from design.plants import Plant
+from design.plants.table import actual_base
 from sysid.fir import fit_percent, identify_fir
 from sysid.paths import PathModel
 
@@ -21,19 +22,23 @@ def identify_paths(plant: Plant, error_sensor: str, taps: int, seed: int):
     """Return (S, P, S taps to every sensor): ``sysid.paths.PathModel`` FIR models of ``taps``
     taps to the error sensor, and a {sensor: FIR taps of S} map (for the optimum of each).
 
-    The command noise comes from ``default_rng(seed + 7919)``; the two recordings use the
-    plant's sensor-noise seeds ``seed + 1`` and ``seed + 2``.
+    The base is the table's actual motion (:func:`design.plants.table.actual_base`: its floor
+    while at rest, the measured table motion for P). The command noise comes from
+    ``default_rng(seed + 7919)``; the two recordings use the plant's sensor-noise seeds
+    ``seed + 1`` and ``seed + 2``.
     """
     rng = np.random.default_rng(int(seed) + 7919)
     n = int(IDENT_DURATION_S * plant.fs_hz)
     idx = plant.sensor_index(error_sensor)
     u = plant.identification_command_rms * rng.standard_normal(n)
-    outputs = plant.simulate(np.zeros(n), u, seed=int(seed) + 1)
+    at_rest = actual_base(plant, np.zeros(n), int(seed) + 1)  # the table's floor, if any
+    outputs = plant.simulate(at_rest, u, seed=int(seed) + 1)
     y = outputs[:, idx]
     s_taps = identify_fir(u, y, taps)
     by_sensor = {name: (s_taps if k == idx else identify_fir(u, outputs[:, k], taps))
                  for k, name in enumerate(plant.sensor_names)}
-    b = plant.identification_base_rms * rng.standard_normal(n)
+    b = actual_base(plant, plant.identification_base_rms * rng.standard_normal(n),
+                    int(seed) + 2)  # what the reference accelerometer on the table measures
     yp = plant.simulate(b, np.zeros(n), seed=int(seed) + 2)[:, idx]
     p_taps = identify_fir(b, yp, taps)
 

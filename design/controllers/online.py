@@ -209,25 +209,18 @@ class OnlineOptions(fxlms.NarrowbandOptions):
         (error unit, default 0.02 m/s^2); its variance is rms^2 / sum(S_hat^2).
     aux_noise_variance : the auxiliary noise's variance itself (command unit^2; e.g. the
         thesis's 0.4 V^2 on the rig), instead of ``aux_noise_error_rms``; None: not used.
-    misadjustment : when set, the cancellation's time constant is 1 / (misadjustment fs)
-        (``rules.time_constant_for_misadjustment``) instead of ``time_constant_s``.
     noise_seed : seed of the auxiliary noise generator.
     identification_step : FBLMS step mu0 per block (see :func:`default_online_block`).
     """
 
     aux_noise_error_rms: float = 0.02
     aux_noise_variance: float | None = None
-    misadjustment: float | None = None
     noise_seed: int = 1
     identification_step: float = DEFAULT_FBLMS_STEP
 
 
 def design(secondary, primary, options: OnlineOptions) -> tuple[dict, dict]:
     """Registry entry: the narrow-band design plus the on-line modelling block."""
-    if options.misadjustment is not None:
-        tau = rules.time_constant_for_misadjustment(options.misadjustment,
-                                                    float(secondary.fs_hz))
-        options = dataclasses.replace(options, time_constant_s=tau)
     coefficients, notes = fxlms.design(secondary, primary, options)
     block = default_online_block(np.asarray(secondary.taps, dtype=float),
                                  options.aux_noise_error_rms, options.noise_seed)
@@ -242,10 +235,11 @@ def design(secondary, primary, options: OnlineOptions) -> tuple[dict, dict]:
 
 def with_identification_noise(options: OnlineOptions, variance: float) -> OnlineOptions:
     """The options at a plant's own (thesis-level) identification noise ``variance``
-    (command unit^2): that noise, and the on-line misadjustment rule for the cancellation
-    (``rules.ONLINE_MISADJUSTMENT``, see :mod:`design.controllers.rules`)."""
+    (command unit^2): that noise, and the on-line rule's time constant for the cancellation
+    (:func:`design.controllers.rules.online_time_constant_s`, from the thesis's simulation step
+    sizes)."""
     return dataclasses.replace(options, aux_noise_variance=float(variance),
-                               misadjustment=rules.ONLINE_MISADJUSTMENT)
+                               time_constant_s=rules.online_time_constant_s())
 
 
 KIND = register_controller(ControllerKind(

@@ -17,14 +17,19 @@ Broadband FXLMS (FIR of Lw taps on the measured reference): normalised step
 mu(n) = mu_bar / (Lw P_x'(n) + floor), eq. 7.21 bound mu_bar < 2; an absolute step mu is checked
 against 2 / (Lw P_x') with P_x' = reference_rms^2 sum(S_hat^2) (white reference).
 
-On-line modelling with a large auxiliary noise (the thesis's 0.4 V^2 on the rig): the noise is
-most of the error, and it drives the narrow-band weights. With the rule above a sub-controller's
-misadjustment (the excess error power of its weight noise, relative to the broadband error power,
-M = mu tr(R) / 2) is alpha / 2 = 1 / (tau fs), and that excess lies within about 1 / (pi tau)
-of the tone, i.e. in its spectral peak. The on-line rule fixes M instead of tau:
-tau = 1 / (M fs) with M = ``ONLINE_MISADJUSTMENT`` = 5e-4 (the weight noise 33 dB below the
-error's broadband power): tau = 2 s at 1 kHz for every tone, the same rate for every tone as
-the thesis's per-tone step sizes (Tables 8.2-8.3) aimed at through |S(f)|.
+On-line rule (the cancellation's time constant when the plant runs the thesis-level on-line
+identification, :func:`online_time_constant_s`): the thesis's rig step sizes (Tables 8.1-8.3,
+section 8.2) are absolute steps in the rig's signal scaling, which is not known: the amplitude
+A of the synthesised references (eq. 7.37-7.38, A^2 multiplies the rate, eq. 7.46) is not given,
+and with A = 1 and the chapter-6 scaling of the error channel (the conditioner gain that makes
+Table 6.2 the twin's |P/S|) they would give time constants of hours. The thesis's simulation
+(7.8) is in a known scaling: S(s) = 1.2 157^2 / (s^2 + 2 0.2 157 s + 157^2) (eq. 7.36,
+dimensionless), unit references, identification noise on. Its on-line step sizes (Table 7.1
+on-line 4, 8, 12 Hz: 1.3e-4, 8e-5, 5e-5; section 7.8.1: 2e-4 at 6 Hz for the on-line case too)
+are converted to the time constants the thesis designed for, tau_k = 2 / (mu_k |S(j 2 pi f_k)|^2
+fs) = 10.2, 14.3, 17.5 and 6.2 s, and the rule uses their geometric mean, 11.2 s, for every
+tone (the normalised rule above, alpha = 2 / (tau fs)). It is fixed by the thesis's inputs
+alone, before and independently of any rig-twin result.
 
 The thesis's own step sizes (Tables 7.1, 8.1-8.3 and section 8.2) are available by name; they
 were tuned for the thesis's rig and signal scaling, so they are checked against the bound of
@@ -43,7 +48,8 @@ from fitting.errors import InputError
 from fitting.shipped import dataset_path
 
 DEFAULT_TIME_CONSTANT_S = 0.25
-ONLINE_MISADJUSTMENT = 5e-4
+# The thesis's simulation step sizes with the identification noise on (section 7.8.1, Table 7.1)
+ONLINE_SIMULATION_TABLES = ("table-7.1-online", "section-7.8.1")
 NO_GAIN_FRACTION = 1e-3
 
 THESIS_STEP_SIZES_CSV = "thesis_step_sizes.csv"
@@ -67,11 +73,21 @@ def alpha_for_time_constant(time_constant_s: float, fs_hz: float) -> float:
     return 2.0 / (time_constant_s * fs_hz)
 
 
-def time_constant_for_misadjustment(misadjustment: float, fs_hz: float) -> float:
-    """Return tau = 1 / (M fs) (s), the normalised rule's time constant of misadjustment M."""
-    if not 0.0 < misadjustment < 0.5:
-        raise InputError(f"misadjustment: must be in (0, 0.5), got {misadjustment:g}")
-    return 1.0 / (misadjustment * fs_hz)
+@functools.cache
+def online_time_constant_s(fs_hz: float = 1000.0) -> float:
+    """The on-line rule's time constant (s): the geometric mean of the time constants
+    2 / (mu_k |S(j 2 pi f_k)|^2 fs) of the thesis's simulation steps with on-line identification
+    (``ONLINE_SIMULATION_TABLES``) on the simulation's S(s) of eq. 7.36 (see module)."""
+    from design.plants.thesis_sim import thesis_sim_transfer_functions
+
+    num, den = thesis_sim_transfer_functions()["secondary"]
+    logs = []
+    for table in ONLINE_SIMULATION_TABLES:
+        for f, mu in thesis_step_sizes()[table].items():
+            s = 2j * np.pi * f
+            gain2 = abs(np.polyval(num, s) / np.polyval(den, s)) ** 2
+            logs.append(np.log(2.0 / (mu * gain2 * fs_hz)))
+    return float(np.exp(np.mean(logs)))
 
 
 def secondary_gain(taps: np.ndarray, fs_hz: float, frequencies_hz) -> np.ndarray:

@@ -19,7 +19,6 @@ from design.plants.rig_twin_kernel import (
     CODE,
     N_INPUTS,
     RP_AAF,
-    RP_AMP_RMS,
     RP_ARRAYS,
     RP_CSTOP,
     RP_CV,
@@ -33,13 +32,9 @@ from design.plants.rig_twin_kernel import (
     RP_FC,
     RP_FCONT,
     RP_FG,
-    RP_FLOOR_RHO,
-    RP_FLOOR_RMS,
     RP_FNOISE,
     RP_FPEAK,
     RP_GAIN,
-    RP_H2,
-    RP_H3,
     RP_HEAD,
     RP_KSTOP,
     RP_MC_RAMP,
@@ -54,12 +49,9 @@ from design.plants.rig_twin_kernel import (
     RP_SCALE0,
     RP_SCALE1,
     RP_SHOULDER,
-    RP_SQ_RHO,
-    RP_TAU_RMS,
     RP_TAUACT,
     RP_TAUTH,
     RP_TRAVEL,
-    RP_W_RHO,
     RX_RNG,
     RX_SAT,
     RX_STOP,
@@ -67,6 +59,7 @@ from design.plants.rig_twin_kernel import (
     rig_state_size,
     rig_twin_kernel,
 )
+from design.plants.table import table_parameters
 from fitting.errors import InputError
 from fitting.files import read_json
 from fitting.models import MechanicalSystem
@@ -276,11 +269,17 @@ def sensor_volts_per_m_s2(cfg: dict) -> float:
     return float(val["sensitivity_v_per_g"]) * float(val["conditioner_gain"]) / GRAVITY_M_S2
 
 
-def _realism_parameters(cfg: dict, measurement_noise: bool, fs_hz: float) -> dict[int, float]:
+def xpc_variance_v2(cfg: dict, key: str) -> float:
+    """A noise variance of ``rig_twin.toml`` [validated] given in the xPC signal's unit
+    (N^2 per actuator, thesis 5.2.3) as the command's V^2 (through the drive's N per V)."""
+    val = cfg["validated"]
+    return float(val[key]) / float(val["drive_gain_n_per_v"]) ** 2
+
+
+def _realism_parameters(cfg: dict, measurement_noise: bool) -> dict[int, float]:
     """The ``RP_*`` slots of the validated twin's effects (``rig_twin.toml`` [validated],
     [calibration]); the noise and quantisation of the sensors are replaced by its own."""
     val = cfg["validated"]
-    dt = 1.0 / fs_hz
     vmax = float(val["dac_range_v"])
     adc_step = 2.0 * float(val["adc_range_v"]) / 2.0 ** int(val["adc_bits"])
     return {
@@ -289,14 +288,6 @@ def _realism_parameters(cfg: dict, measurement_noise: bool, fs_hz: float) -> dic
         RP_DAC_Q: 2.0 * vmax / 2.0 ** int(val["dac_bits"]),
         RP_DAC_MAX: vmax,
         RP_FNOISE: float(val["force_noise_rms_n"]),
-        RP_TAU_RMS: float(cfg["calibration"]["table_delay_wander_rms_s"]),
-        RP_AMP_RMS: float(val["table_amplitude_wander_rms"]),
-        RP_W_RHO: math.exp(-2 * math.pi * float(val["table_wander_corner_hz"]) * dt),
-        RP_H2: float(val["table_h2_per_m_s2"]),
-        RP_H3: float(val["table_h3_per_m_s2_sq"]),
-        RP_SQ_RHO: math.exp(-dt / 1.0),
-        RP_FLOOR_RMS: float(val["table_floor_rms_m_s2"]),
-        RP_FLOOR_RHO: math.exp(-2 * math.pi * float(val["table_floor_corner_hz"]) * dt),
         RP_FG: float(val["guide_friction_n"]),
         RP_DELTA_G: float(val["guide_presliding_m"]),
         RP_FB: float(val["backlash_force_n"]),
@@ -377,11 +368,13 @@ def rig_twin(
     validated = realism == "validated"
     facts = {"realism": realism}
     if validated:
-        head.update(_realism_parameters(cfg, measurement_noise, fs_hz))
+        head.update(_realism_parameters(cfg, measurement_noise))
         val = cfg["validated"]
-        facts.update(online_noise_variance=float(val["online_noise_variance"]),
+        facts.update(online_noise_variance=xpc_variance_v2(cfg, "online_noise_variance"),
                      sensor_v_per_m_s2=sensor_volts_per_m_s2(cfg),
                      drive_gain_n_per_v=head[RP_GAIN],
+                     xpc_per_command_unit=float(val["drive_gain_n_per_v"]),
+                     table=table_parameters(val, cfg["calibration"]["table_delay_wander_rms_s"]),
                      calibrated=dict(cfg["calibration"]))
     n = occ.system.mass_kg.shape[0]
     misc = rig_misc_offset(n)
@@ -396,7 +389,7 @@ def rig_twin(
         params=_parameter_vector(cfg, occ, empty, head, fs_hz),
         initial_state=np.zeros(rig_state_size(n)),
         identification_command_rms=(
-            math.sqrt(float(cfg["validated"]["identification_noise_variance"])) if validated
+            math.sqrt(xpc_variance_v2(cfg, "identification_noise_variance")) if validated
             else IDENTIFICATION_COMMAND_RMS_N),
         identification_base_rms=1.0,
         sensor_noise_rms=head[RP_NOISE],

@@ -18,13 +18,14 @@ equivalent), white noise and quantisation. The noise is Gaussian (polar method o
 xorshift64* generator of :mod:`design.noise` kept in ``pstate``), so a run depends on its seed
 only.
 
-The validated twin (``RP_REAL`` = 1; ``rig_twin.toml`` [validated]) adds, in this order per
-sample: the table's actual acceleration from the demanded base (delay and amplitude wander,
-distortion, broadband floor: :func:`_table_motion`), the command through the D/A (range,
-16-bit step) and the drive's gain (N per V) with its force noise (:func:`_drive_input`), and in
-the non-linear force on the pan the guide friction (a second Dahl element) and the backlash
-dead zone of the actuator force. With ``RP_REAL`` = 0 none of it runs and no extra random
-number is drawn: the ideal twin is bit for bit the twin of before.
+The validated twin (``RP_REAL`` = 1; ``rig_twin.toml`` [validated]) adds, per sample: the
+command through the D/A (range, 16-bit step) and the drive's gain (N per V) with its force
+noise (:func:`_drive_input`), and in the non-linear force on the pan the guide friction (a
+second Dahl element) and the backlash dead zone of the actuator force. The table's actual
+motion (wander, distortion, floor) is not computed here: the base acceleration this kernel
+receives is already the table's actual one (:mod:`design.plants.table`), the same signal the
+reference accelerometer on the table measures. With ``RP_REAL`` = 0 none of it runs and no
+extra random number is drawn: the ideal twin is bit for bit the twin of before.
 """
 
 from __future__ import annotations
@@ -60,13 +61,8 @@ RX_STOP = 3       # samples in contact with an end stop
 RX_AAF = 4        # 4 sensors x 2 filter states (transposed direct form II)
 RX_RNG = 12       # noise generator (xorshift64*): high and low 32 bits
 # realism = "validated" only (zero and unused in the ideal twin):
-RX_TAU = 14       # table delay wander (s), Ornstein-Uhlenbeck
-RX_AMP = 15       # table amplitude wander (relative), Ornstein-Uhlenbeck
-RX_APREV = 16     # previous base demand (m/s^2), for its time derivative
-RX_SQMEAN = 17    # running mean of the squared demand (removes the DC of the distortion)
-RX_FLOOR = 18     # low-pass broadband floor of the table (m/s^2)
-RX_WG = 19        # Dahl state of the joint and linear-guide friction (-1..1)
-RX_NMISC = 20
+RX_WG = 14        # Dahl state of the joint and linear-guide friction (-1..1)
+RX_NMISC = 15
 N_INPUTS = 3
 # Re-association only (no "no-NaN" assumptions: the NaN checks must survive).
 _FASTMATH = {"reassoc", "contract"}
@@ -102,18 +98,10 @@ RP_GAIN = 30       # drive gain: N of total force per command unit (V)
 RP_DAC_Q = 31      # D/A quantisation step (command unit), 0 = none
 RP_DAC_MAX = 32    # D/A output range +- (command unit)
 RP_FNOISE = 33     # drive force noise r.m.s. (N, white)
-RP_TAU_RMS = 34    # table delay wander r.m.s. (s)
-RP_AMP_RMS = 35    # table amplitude wander r.m.s. (relative)
-RP_W_RHO = 36      # one-sample correlation of the wander processes, exp(-2 pi f_c dt)
-RP_H2 = 37         # quadratic distortion of the table (1 / (m/s^2))
-RP_H3 = 38         # cubic distortion of the table (1 / (m/s^2)^2)
-RP_SQ_RHO = 39     # one-sample factor of the running mean square (DC removal)
-RP_FLOOR_RMS = 40  # table broadband floor r.m.s. (m/s^2)
-RP_FLOOR_RHO = 41  # one-sample correlation of the floor, exp(-2 pi f_floor dt)
-RP_FG = 42         # joint and linear-guide friction at the pan (N)
-RP_DELTA_G = 43    # its Dahl pre-sliding stroke (m)
-RP_FB = 44         # backlash: force lost in the joint clearance around a force reversal (N)
-RP_ARRAYS = 45
+RP_FG = 34         # joint and linear-guide friction at the pan (N)
+RP_DELTA_G = 35    # its Dahl pre-sliding stroke (m)
+RP_FB = 36         # backlash: force lost in the joint clearance around a force reversal (N)
+RP_ARRAYS = 37
 # From RP_ARRAYS: A (m x m, continuous, nominal mass), B (m x 3), then for the mass factors
 # scale0 and scale1: [Ad | Bd] (m x (m + 3), row-major) of one sub-step. During a mass ramp the
 # sampled matrices are interpolated linearly between the two (exact at both ends).
@@ -136,35 +124,6 @@ def _mass_factor(pparams, count):
     else:
         frac = (count - start) / ramp
     return frac, pparams[RP_SCALE0] + (pparams[RP_SCALE1] - pparams[RP_SCALE0]) * frac
-
-
-@cached_kernel(fastmath=_FASTMATH, inline="always")
-def _ou_step(pstate, i, rho, rms, g):
-    """One step of an Ornstein-Uhlenbeck process of r.m.s. ``rms`` kept in pstate[i]."""
-    pstate[i] = rho * pstate[i] + rms * math.sqrt(1.0 - rho * rho) * g
-    return pstate[i]
-
-
-@cached_kernel(fastmath=_FASTMATH, inline="always")
-def _table_motion(pstate, pparams, misc, demand):
-    """The servo-hydraulic table's actual acceleration for the demanded ``demand`` (m/s^2):
-    a delay and an amplitude that wander (first-order Ornstein-Uhlenbeck processes), the
-    delay applied to first order (a(t - tau) = a(t) - tau da/dt), quadratic and cubic
-    distortion (the quadratic one's mean removed by a 1 s running mean square) and a
-    low-pass broadband floor."""
-    g0, g1 = gaussian_pair(pstate, misc + RX_RNG)
-    g2, _g3 = gaussian_pair(pstate, misc + RX_RNG)
-    rho = pparams[RP_W_RHO]
-    tau = _ou_step(pstate, misc + RX_TAU, rho, pparams[RP_TAU_RMS], g0)
-    amp = _ou_step(pstate, misc + RX_AMP, rho, pparams[RP_AMP_RMS], g1)
-    floor = _ou_step(pstate, misc + RX_FLOOR, pparams[RP_FLOOR_RHO], pparams[RP_FLOOR_RMS], g2)
-    rate = (demand - pstate[misc + RX_APREV]) / pparams[RP_DT]
-    pstate[misc + RX_APREV] = demand
-    sq = demand * demand
-    pstate[misc + RX_SQMEAN] += (1.0 - pparams[RP_SQ_RHO]) * (sq - pstate[misc + RX_SQMEAN])
-    shaped = (demand - tau * rate) * (1.0 + amp)
-    return (shaped + pparams[RP_H2] * (sq - pstate[misc + RX_SQMEAN])
-            + pparams[RP_H3] * sq * demand + floor)
 
 
 @cached_kernel(fastmath=_FASTMATH, inline="always")
@@ -331,7 +290,6 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
     if drift < 0.1:
         drift = 0.1
     if pparams[RP_REAL] > 0.0:
-        base_accel_m_s2 = _table_motion(pstate, pparams, misc, base_accel_m_s2)
         command = _drive_input(pstate, pparams, misc, m + N_INPUTS + 1, command)
     demand = _drive_force_demand(pstate, pparams, misc, m + N_INPUTS + 1, command)
     pstate[m] = base_accel_m_s2

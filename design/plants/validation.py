@@ -20,7 +20,6 @@ import dataclasses
 import math
 
 import numpy as np
-import scipy.ndimage
 
 from design import metrics
 from design.plants.rig_twin import load_rig_parameters
@@ -73,10 +72,17 @@ def fit_calibration(config: dict | None = None) -> dict[str, float]:
     return {CALIBRATED: float(f"{value:.3g}")}
 
 
-def readaptation_s(data, tolerance_db: float = 3.0, median_s: float = 2.0) -> list[float]:
-    """Per segment: seconds from its start until the attenuation track at the error sensor
-    (1-s windows, 2-s running median) first reaches its final value (median of the last
-    ``evaluate_s``) less ``tolerance_db``; the segment length if it never does."""
+def adaptation_period_s(data, tolerance_db: float = 3.0, median_s: float = 2.0) -> list[float]:
+    """The thesis 8.4 measure, per segment: the adaptation period read off the error sensor's
+    spectrogram (Figure 8.18: "the initial adaption period is around 8 seconds, and stable
+    cancellation for each frequency is seen after the controllers were fully adapted").
+
+    Named ``adaptation_period_s``: the settling time (:func:`design.metrics.settling_time`) of
+    the drop of the target tone lines, uncontrolled vs controlled, in 1-s windows every 0.25 s
+    (a spectrogram's frames), smoothed by a 2-s running median: the seconds from the segment's
+    start (from switch-on for the first) after which the drop stays within ``tolerance_db`` of
+    its final value (the median over the segment's last ``evaluate_s``); the segment length if
+    it never settles."""
     sc = data.scenario
     fs = data.fs_hz
     err = data.sensor_names.index(sc.error_sensor)
@@ -86,11 +92,8 @@ def readaptation_s(data, tolerance_db: float = 3.0, median_s: float = 2.0) -> li
         start = max(lo, round(sc.switch_on_s * fs))
         t, track = metrics.attenuation_track(data.off[start:hi, err], data.on[start:hi, err],
                                              fs, seg.frequencies_hz)
-        points = max(1, round(median_s / float(t[1] - t[0])))
-        smooth = scipy.ndimage.median_filter(track, size=points, mode="nearest")
         final = float(np.median(track[t >= t[-1] - sc.evaluate_s]))
-        hit = np.flatnonzero(smooth >= final - tolerance_db)
-        out.append(float(t[hit[0]]) if hit.size else float(t[-1]))
+        out.append(metrics.settling_time(t, track, final, tolerance_db, median_s))
     return out
 
 
@@ -135,15 +138,19 @@ def _harmonic_rows(cfg) -> list[dict]:
 
 
 def _switching_rows(cfg) -> list[dict]:
-    """Thesis 8.4: on-line re-adaptation about 8 s after each switch, paths 1 and 2."""
+    """Thesis 8.4, on-line, paths 1 and 2, :func:`adaptation_period_s`. The thesis gives one
+    figure, the initial adaptation period on path 1 (about 8 s); the switches it calls "rapid"
+    (path 2's start "a short initial adaptive period"): those rows carry the issue's reading
+    (within 8 s, not below 3 s) and say so."""
     rows = []
     for name, path in (("rig-switching-sp1", 1), ("rig-switching-sp2", 2)):
         data = _run(get_scenario(name), "fxlms-online", cfg)
-        for k, (seg, t) in enumerate(zip(data.scenario.segments, readaptation_s(data),
+        for k, (seg, t) in enumerate(zip(data.scenario.segments, adaptation_period_s(data),
                                          strict=True)):
             tones = "/".join(f"{f:g}" for f in seg.frequencies_hz)
             what = "initial adaptation" if k == 0 else "re-adaptation"
-            rows.append(_row(f"8.4 path {path} {what} {tones} Hz", 8.0, t, (3.0, 8.0),
+            words = "" if (k, path) == (0, 1) else " (thesis: 'rapid', no figure)"
+            rows.append(_row(f"8.4 path {path} {what} {tones} Hz{words}", 8.0, t, (3.0, 8.0),
                              unit="s"))
     return rows
 
@@ -174,7 +181,9 @@ def _ch6_scenario(name: str, tones, peak_g: float, disturbances=()) -> Scenario:
 
 
 def _ffpi_run(sc: Scenario, settings: str, cfg):
-    """FF+PI with the thesis's own settings (gains in V, scaled by the sensor's V/(m/s^2))."""
+    """FF+PI with the thesis's own settings: V of the accelerometer channel in, the xPC signal
+    (N per actuator) out, so the gains are scaled by the channel's V/(m/s^2) over the drive's
+    N per V (``xpc_per_command_unit``) for the twin's m/s^2 in and V out."""
     from design.benchmark import scenario_paths, scenario_plant
     from design.controllers import design_controller
     from design.controllers.ffpi import FfpiOptions
@@ -184,7 +193,8 @@ def _ffpi_run(sc: Scenario, settings: str, cfg):
     secondary, primary, _ = scenario_paths(twin, SEED)
     options = FfpiOptions(command_limit=plant.command_limit,
                           frequencies_hz=(sc.segments[0].frequencies_hz[0],), settings=settings,
-                          input_v_per_unit=plant.description["sensor_v_per_m_s2"])
+                          input_v_per_unit=plant.description["sensor_v_per_m_s2"]
+                          / plant.description["xpc_per_command_unit"])
     ctrl = design_controller("ffpi", secondary, primary, options)
     return _run(sc, "ffpi", cfg, ctrl=ctrl)
 

@@ -1,0 +1,75 @@
+"""The servo-hydraulic table's actual motion for a demanded base acceleration.
+
+The validated rig twin's table (``rig_twin.toml`` [validated], thesis Table 6.1: MAST) does not
+reproduce its demand exactly. Its actual acceleration is
+
+    a(t) = (d(t) - tau(t) d'(t)) (1 + e(t)) + h2 (d^2 - <d^2>) + h3 d^3 + f(t)
+
+with d the demand (m/s^2), a delay tau(t) and an amplitude error e(t) that wander (first-order
+Ornstein-Uhlenbeck processes of the TOML's r.m.s. and corner), quadratic and cubic distortion
+(the quadratic term's mean removed by a 1 s running mean square) and a low-pass broadband floor
+f(t). The delay is applied to first order (d(t - tau) = d(t) - tau d'(t)).
+
+The table's motion does not depend on the seat (the MAST's actuators are far stiffer than the
+seat's reaction forces): it is computed before the seat's simulation, as a pure function of the
+demand and the run's seed, and it is what both the seat and the reference accelerometer on the
+table see (:func:`actual_base`). A plant without a ``table`` entry in its description (the
+ideal twin, every other plant) gets its demand back unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.signal
+
+TABLE_SEED_OFFSET = 6271   # the table's generator: seed + this (independent of the plant's)
+MEAN_SQUARE_S = 1.0        # time constant of the running mean square (s)
+
+
+def table_parameters(val: dict, tau_rms_s: float) -> dict:
+    """The table's JSON-able parameters from ``rig_twin.toml`` [validated] and the calibrated
+    delay-wander r.m.s. ``tau_rms_s`` (s)."""
+    return {"delay_wander_rms_s": float(tau_rms_s),
+            "amplitude_wander_rms": float(val["table_amplitude_wander_rms"]),
+            "wander_corner_hz": float(val["table_wander_corner_hz"]),
+            "h2_per_m_s2": float(val["table_h2_per_m_s2"]),
+            "h3_per_m_s2_sq": float(val["table_h3_per_m_s2_sq"]),
+            "floor_rms_m_s2": float(val["table_floor_rms_m_s2"]),
+            "floor_corner_hz": float(val["table_floor_corner_hz"])}
+
+
+def _ou(rng: np.random.Generator, n: int, rho: float, rms: float) -> np.ndarray:
+    """An Ornstein-Uhlenbeck (AR(1)) sequence of one-sample correlation ``rho``, r.m.s. ``rms``,
+    started at rest."""
+    drive = rms * math.sqrt(1.0 - rho * rho) * rng.standard_normal(n)
+    return scipy.signal.lfilter([1.0], [1.0, -rho], drive)
+
+
+def table_motion(table: dict, demand_m_s2: np.ndarray, fs_hz: float, seed: int) -> np.ndarray:
+    """The table's actual acceleration (m/s^2) for ``demand_m_s2`` (see module); seeded."""
+    d = np.asarray(demand_m_s2, dtype=float)
+    n = d.size
+    dt = 1.0 / fs_hz
+    rng = np.random.default_rng(int(seed) + TABLE_SEED_OFFSET)
+    rho = math.exp(-2.0 * math.pi * table["wander_corner_hz"] * dt)
+    tau = _ou(rng, n, rho, table["delay_wander_rms_s"])
+    amp = _ou(rng, n, rho, table["amplitude_wander_rms"])
+    floor = _ou(rng, n, math.exp(-2.0 * math.pi * table["floor_corner_hz"] * dt),
+                table["floor_rms_m_s2"])
+    rate = np.diff(d, prepend=0.0) / dt
+    k = 1.0 - math.exp(-dt / MEAN_SQUARE_S)
+    sq = d * d
+    mean_sq = scipy.signal.lfilter([k], [1.0, k - 1.0], sq)
+    return ((d - tau * rate) * (1.0 + amp) + table["h2_per_m_s2"] * (sq - mean_sq)
+            + table["h3_per_m_s2_sq"] * sq * d + floor)
+
+
+def actual_base(plant, demand_m_s2: np.ndarray, seed: int) -> np.ndarray:
+    """What the table really does for ``demand_m_s2`` on ``plant``: :func:`table_motion` when
+    the plant's description has a ``table``, else the demand itself."""
+    table = plant.description.get("table")
+    if table is None:
+        return np.asarray(demand_m_s2, dtype=float)
+    return table_motion(table, demand_m_s2, plant.fs_hz, seed)
