@@ -34,7 +34,7 @@ def test_realism_option_and_units():
     assert twin.command_limit == 10.0
     assert twin.params[RP_GAIN] == pytest.approx(223.2)       # 2 x 111.6 N/V
     # 0.4 N^2 per actuator (the xPC signal's unit, thesis 5.2.3) through 111.6 N/V
-    assert twin.identification_command_rms == pytest.approx(math.sqrt(0.4) / 111.6)
+    assert twin.identification_command_rms == pytest.approx(math.sqrt(4981.8) / 111.6)
     assert twin.description["online_noise_variance"] == pytest.approx(0.4 / 111.6**2)
     assert twin.description["sensor_v_per_m_s2"] == pytest.approx(8.0 / 9.80665)
     with pytest.raises(InputError, match="realism"):

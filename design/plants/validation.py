@@ -9,8 +9,9 @@ off-line S_hat (``fxlms``), about 30 dB at the seat pan, measured as the thesis 
 
 The validation (:func:`validation_rows`): with that value frozen, every other result of thesis
 8.2-8.5 and chapter 6 is predicted and compared with the thesis's number and a band: a tone
-figure within 6 dB of the thesis's, "more than" figures as printed, re-adaptation within 8 s
-and not below 3 s. Nothing here is tuned to a held-out row.
+figure within 6 dB of the thesis's, "more than" figures as printed, the 8.4 adaptation periods
+(:func:`adaptation_period_s`) within 8 s and not below 3 s. Every run uses seed 0 (``SEED``), as
+the calibration does. Nothing here is tuned to a held-out row.
 """
 
 from __future__ import annotations
