@@ -27,6 +27,8 @@ from design import benchmark
 from design.benchmark.identification import IDENT_DURATION_S
 from design.benchmark.plots import write_plots
 from design.export import design_from_files, export, write_controller
+from design.plants.validation import SEED as VALIDATION_SEED
+from design.plants.validation import validation_rows
 from design.robustness import robustness_map
 from design.runtime import Runtime
 from design.scenarios import get_scenario
@@ -278,6 +280,19 @@ def run_reproduction_stage(out_dir: str | Path, quick: bool = False, seed: int =
             "wall_s": round(time.perf_counter() - t0, 2)}
 
 
+def run_validation_stage(out_dir: str | Path, quick: bool = False) -> dict:
+    """The validated rig twin's held-out validation table (``activeseat calibrate --validate``,
+    seed 0: one seed, as the calibration); ``quick`` skips it (about 100 s) and says so."""
+    if quick:
+        return {"skipped": "not computed in a --quick run (about 100 s); run `activeseat "
+                           "calibrate --validate` or the full `activeseat run` for it"}
+    t0 = time.perf_counter()
+    table = validation_rows()
+    path = atomic_write_json(Path(out_dir) / "validation" / "VALIDATION.json", table)
+    return {**table, "path": str(path), "seeds": [VALIDATION_SEED],
+            "wall_s": round(time.perf_counter() - t0, 2)}
+
+
 def run_all(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
     """Every stage in order; write ``out_dir/report.html`` and ``out_dir/summary.json``."""
     t0 = time.perf_counter()
@@ -289,6 +304,7 @@ def run_all(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
         ("benchmark", lambda: run_benchmark_stage(out_dir, quick=quick, seed=seed)),
         ("reproduction", lambda: run_reproduction_stage(out_dir, quick=quick, seed=seed)),
         ("sweep", lambda: run_sweep_stage(out_dir, quick=quick)),
+        ("validation", lambda: run_validation_stage(out_dir, quick=quick)),
     ]
     results: dict = {}
     with tqdm(stages, desc="activeseat run", unit="stage") as bar:
@@ -316,6 +332,7 @@ def _summary(results: dict) -> dict:
         "benchmark": {k: v for k, v in results["benchmark"].items() if k != "table"},
         "reproduction": results["reproduction"],
         "sweep": results["sweep"],
+        "validation": results["validation"],
         "report": results["report"],
     }
 

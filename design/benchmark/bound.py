@@ -11,7 +11,8 @@ filter over the whole band, and the one fitted to d and r band-passed to ``BAND_
 target (``scipy.signal.sosfiltfilt``, the same filter on both, so the relation e = d + R w is
 kept): the best filter for that target's band rather than a compromise over the spectrum (a
 narrow-band controller needs the right response at its target only). The reference
-is the base excitation itself, without the accelerometer's noise: a narrow-band controller does
+is the base motion the plant really sees (the table's, on the validated rig twin), without the
+accelerometer's noise: a narrow-band controller does
 not filter the measured base but synthesises noise-free sines at its targets, so the noisy
 accelerometer would not bound it, while the noise-free base bounds both kinds. The residual
 e = d + R w, measured at each target exactly as the controller's attenuation is
@@ -79,13 +80,14 @@ def wiener_residual(d: np.ndarray, r: np.ndarray, train: tuple[int, int],
     return d[lo:hi] + filtered
 
 
-def bound_db(scenario, plant, exc, off: np.ndarray, secondary_taps: dict[str, np.ndarray],
-             switch_on: int) -> dict:
+def bound_db(scenario, plant, exc, off: np.ndarray, base_m_s2: np.ndarray,
+             secondary_taps: dict[str, np.ndarray], switch_on: int) -> dict:
     """``{"bound_db": {sensor: {target: dB}}, "bound_out_of_sample_db": {...}}`` for every
     sensor with a known S (see the module docstring).
 
-    ``secondary_taps`` maps a sensor to the FIR of S (command -> that sensor); the windows are
-    those of the record (the last ``evaluate_s`` of each segment, after switch-on).
+    ``base_m_s2`` is the base motion the plant really sees (noise-free), ``secondary_taps``
+    maps a sensor to the FIR of S (command -> that sensor); the windows are those of the
+    record (the last ``evaluate_s`` of each segment, after switch-on).
     """
     fs = plant.fs_hz
     broadband = scenario.broadband_band_hz is not None
@@ -94,7 +96,7 @@ def bound_db(scenario, plant, exc, off: np.ndarray, secondary_taps: dict[str, np
                                                     "bound_out_of_sample_db": {}}
     for sensor, taps in secondary_taps.items():
         c = plant.sensor_index(sensor)
-        r = scipy.signal.lfilter(np.asarray(taps, dtype=float), [1.0], exc.base_m_s2)
+        r = scipy.signal.lfilter(np.asarray(taps, dtype=float), [1.0], base_m_s2)
         for key in out:
             out[key][sensor] = {}
         for seg, (lo, hi) in zip(scenario.segments, exc.segment_bounds, strict=True):
