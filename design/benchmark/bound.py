@@ -29,6 +29,12 @@ e = d + R w, measured at each target exactly as the controller's attenuation is
   target. An adaptive narrow-band controller tracks within its bandwidth (it acts as a feedback
   notch at the error sensor) and can beat this number; it cannot beat ``bound_db`` by more than
   the estimation noise unless S or the window is wrong.
+
+The bound assumes a linear plant that S describes. On the validated rig twin (friction and
+backlash in the suspension, S identified by white noise at another amplitude than the tone's)
+it is not a bound: adaptive and feedback controllers, which correct on the error sensor, exceed
+it at many targets. On linear plants (identified plants, thesis-sim, the ideal twin) no record
+of the shipped suite exceeds it.
 """
 
 from __future__ import annotations
