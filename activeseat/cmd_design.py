@@ -46,6 +46,7 @@ def _design(args: argparse.Namespace) -> int:
         "harmonics": _numbers(args.harmonics, "--harmonics"),
         "step_size": _step_size(args.step_size),
         "fundamental_hz": args.fundamental_hz,
+        "time_constant_s": args.time_constant_s,
     }
     # only the options the user gave: a kind that has no such option says so by name
     options = {k: v for k, v in given.items() if v is not None}
@@ -89,6 +90,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="nominal fundamental in Hz for --harmonics (default: none)")
     p.add_argument("--step-size", help="step size(s), e.g. 1e-3 or 1e-3,5e-4, or a thesis "
                    "table name such as table-8.1-offline (default: the documented rule)")
+    p.add_argument("--time-constant-s", type=float,
+                   help="convergence time constant of the default step rule, s (fxlms, "
+                   "fxlms-online, lqg; default 0.25): a longer one is a smaller step, closer "
+                   "to the textbook 90 degree phase-error limit")
     p.add_argument("--command-limit", type=float, default=1116.0,
                    help="command limit in the unit of S's input (default 1116: one actuator's "
                    "peak force in N, thesis Table 5.1)")

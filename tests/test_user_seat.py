@@ -164,3 +164,18 @@ def test_shipped_scenarios_are_the_files(tmp_path):
     mine = load_scenario(copy)
     assert mine.plant_options["mass_change"] == (30.0, 85.0, 2.0)
     assert mine.peak_m_s2 == pytest.approx(0.1 * 9.80665)
+
+
+def test_design_takes_the_time_constant_and_writes_it_back(seat, tmp_path):
+    save_path(seat / "S2.json", PathModel("fir", FS, "command", "error", _seat_paths()[0]))
+    files = {}
+    for name, extra in (("default", []), ("slow", ["--time-constant-s", "2"])):
+        files[name] = tmp_path / f"{name}.json"
+        assert main(["design", "--secondary", str(seat / "S2.json"), "--controller", "fxlms",
+                     "--frequencies", "6", *extra, "--out", str(files[name])]) == 0
+    default, slow = load_controller(files["default"]), load_controller(files["slow"])
+    assert (default.options.time_constant_s, slow.options.time_constant_s) == (0.25, 2.0)
+    # the normalised step alpha = 2 / (tau fs): eight times smaller
+    ratio = (default.config["coefficients"]["step_sizes"][0]
+             / slow.config["coefficients"]["step_sizes"][0])
+    assert ratio == pytest.approx(8.0)
