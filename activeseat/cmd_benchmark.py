@@ -15,6 +15,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this module's sub-commands to the ``activeseat`` parser."""
     from design.benchmark import controller_names
     from design.plants import PLANT_KINDS
+    from design.plants.rig_twin import REALISMS
     from design.scenarios import shipped_scenarios
 
     bench = subparsers.add_parser("benchmark", help="run controllers on the scenario suite")
@@ -30,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="seed of the excitation and sensor noise (default 0)")
     bench.add_argument("--out", help="BENCH.json to write (default: none, table only)")
     bench.add_argument("--plots", help="folder for the plots of each run (default: none)")
-    bench.add_argument("--twin", choices=["validated", "ideal"],
+    bench.add_argument("--twin", choices=REALISMS,
                        help="rig twin of the rig scenarios: validated (the default of "
                        "rig_twin.toml) or ideal (the linear limit); default: the TOML's")
     bench.set_defaults(handler=_benchmark)
@@ -53,7 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     rec.add_argument("--occupant", default="model", choices=["model", "dummy", "empty"],
                      help="rig-twin occupant: fitted 5-DOF model (default), 55 kg dummy, or "
                      "empty seat")
-    rec.add_argument("--twin", choices=["validated", "ideal"],
+    rec.add_argument("--twin", choices=REALISMS,
                      help="rig-twin realism: validated (command in V) or ideal (command in "
                      "N); default: rig_twin.toml's")
     rec.add_argument("--duration-s", type=float, default=20.0,

@@ -60,8 +60,8 @@ TOY_GAIN = ControllerKind(
     options=ToyGainOptions, kernel=toy_gain_kernel, uses_reference=False,
     tracks_frequency=lambda options: False,
     default_weight_limit=lambda coefficients, options: 1.0,
-    benchmark_options=lambda scenario, base_rms, command_limit: ToyGainOptions(
-        command_limit=command_limit),
+    benchmark_options=lambda scenario, plant, base_rms: ToyGainOptions(
+        command_limit=plant.command_limit),
     coefficients_schema={"type": "object", "required": ["gain"],
                          "properties": {"gain": {"type": "number"}}},
     description="proportional feedback (an example kind)",

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import time
 from dataclasses import dataclass
 
@@ -24,7 +25,6 @@ from design.benchmark.identification import identify_paths
 from design.benchmark.record import build_record
 from design.closed_loop import NO_COMMAND_PATH, command_path, run_closed_loop
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
-from design.controllers.online import OnlineOptions, with_identification_noise
 from design.plants import Plant, build_plant, resolve_plant
 from design.plants.table import actual_base
 from design.scenarios import Scenario, base_signal, get_scenario, shipped_scenarios
@@ -59,7 +59,7 @@ def resolve_scenario(scenario: str | Scenario, plant: str | None = None) -> Scen
     if plant is not None and plant != scenario.plant:
         kind, options = resolve_plant(plant)
         scenario = dataclasses.replace(scenario, plant=kind, plant_options=options)
-    sensors = build_plant(scenario.plant, **dict(scenario.plant_options)).sensor_names
+    sensors = _plant(scenario.plant, scenario.plant_options).sensor_names
     if scenario.error_sensor not in sensors:
         if len(sensors) != 1:
             raise InputError(f"scenario {scenario.name}: plant {scenario.plant} has no sensor "
@@ -68,10 +68,36 @@ def resolve_scenario(scenario: str | Scenario, plant: str | None = None) -> Scen
     return scenario
 
 
+_PLANTS: dict[str, Plant] = {}
+
+
+def _file_stamp(path) -> list | None:
+    """(size, mtime) of a plant's file, so that an edited PLANT.toml is read again."""
+    if not isinstance(path, str) or not os.path.isfile(path):
+        return None
+    stat = os.stat(path)
+    return [stat.st_size, stat.st_mtime_ns]
+
+
+def _plant(name: str, options: dict) -> Plant:
+    """``build_plant(name, **options)``, built once per process for options that are plain
+    JSON (a plant is read only: every run starts from ``Plant.new_state``); an identified plant
+    reads its files and P's recording once, not at every run of a robustness map or sweep."""
+    try:
+        key = json.dumps([name, options, _file_stamp(options.get("file"))], sort_keys=True)
+    except TypeError:  # options holding objects (an Occupant): built every time
+        return build_plant(name, **dict(options))
+    if key not in _PLANTS:
+        if len(_PLANTS) >= _CACHE_SIZE:
+            _PLANTS.pop(next(iter(_PLANTS)))
+        _PLANTS[key] = build_plant(name, **dict(options))
+    return _PLANTS[key]
+
+
 def scenario_plant(scenario: str | Scenario) -> Plant:
     """The plant of a scenario, with its options."""
     scenario = scenario if isinstance(scenario, Scenario) else get_scenario(scenario)
-    return build_plant(scenario.plant, **dict(scenario.plant_options))
+    return _plant(scenario.plant, scenario.plant_options)
 
 
 def _initial_plant(scenario: Scenario) -> Plant:
@@ -79,7 +105,7 @@ def _initial_plant(scenario: Scenario) -> Plant:
     options = dict(scenario.plant_options)
     options.pop("mass_change", None)
     options.pop("damper_drift_per_s", None)
-    return build_plant(scenario.plant, **options)
+    return _plant(scenario.plant, options)
 
 
 class _ContentCache:
@@ -147,24 +173,17 @@ optimum = _ContentCache(_optimum)
 (:mod:`.bound`)."""
 
 
-def design_for(scenario: str | Scenario, controller: str, seed: int, base_rms: float):
-    """Design ``controller`` for ``scenario`` by its default rules on the identified paths."""
+def design_for(scenario: str | Scenario, controller: str, seed: int, base_rms: float,
+               overrides: dict | None = None):
+    """Design ``controller`` for ``scenario`` by its default rules on the identified paths;
+    ``overrides`` replace fields of the kind's options (e.g. ``{"step_size": 1e-3}``)."""
     scenario = resolve_scenario(scenario)
     kind = controller_kind(controller)
     secondary, primary, _ = scenario_paths(scenario, int(seed))
-    plant = scenario_plant(scenario)
-    options = kind.benchmark_options(scenario, float(base_rms), float(plant.command_limit))
-    return design_controller(controller, secondary, primary, _plant_levels(options, plant))
-
-
-def _plant_levels(options, plant: Plant):
-    """On-line modelling at the plant's own identification noise (``online_noise_variance``
-    in its description, command unit^2: the thesis's 0.4 V^2 on the validated rig twin), with
-    the on-line step rule (:func:`design.controllers.online.with_identification_noise`)."""
-    variance = plant.description.get("online_noise_variance")
-    if variance is None or not isinstance(options, OnlineOptions):
-        return options
-    return with_identification_noise(options, variance)
+    options = kind.benchmark_options(scenario, scenario_plant(scenario), float(base_rms))
+    if overrides:
+        options = dataclasses.replace(options, **overrides)
+    return design_controller(controller, secondary, primary, options)
 
 
 def with_realism(scenario: Scenario, realism: str | None) -> Scenario:

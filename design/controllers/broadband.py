@@ -208,8 +208,8 @@ KIND = register_controller(ControllerKind(
     kernel=broadband_kernel, uses_reference=True, tracks_frequency=lambda options: False,
     default_weight_limit=lambda coefficients, options: (10.0 * options.command_limit
                                                         / options.reference_rms),
-    benchmark_options=lambda scenario, base_rms_m_s2, command_limit: BroadbandOptions(
-        command_limit=command_limit, reference_rms=base_rms_m_s2),
+    benchmark_options=lambda scenario, plant, base_rms_m_s2: BroadbandOptions(
+        command_limit=float(plant.command_limit), reference_rms=base_rms_m_s2),
     coefficients_schema={"$ref": "#/$defs/broadband"},
     description="broadband FXLMS: an adaptive FIR on the base accelerometer",
 ))

@@ -233,8 +233,9 @@ KIND = register_controller(ControllerKind(
     name="ffpi", code=CODE, build=build, design=design, options=FfpiOptions, kernel=ffpi_kernel,
     uses_reference=True, tracks_frequency=lambda options: False,
     default_weight_limit=_default_weight_limit,
-    benchmark_options=lambda scenario, base_rms_m_s2, command_limit: FfpiOptions(
-        command_limit=command_limit, frequencies_hz=tuple(scenario.segments[0].frequencies_hz)),
+    benchmark_options=lambda scenario, plant, base_rms_m_s2: FfpiOptions(
+        command_limit=float(plant.command_limit),
+        frequencies_hz=tuple(scenario.segments[0].frequencies_hz)),
     coefficients_schema={"$ref": "#/$defs/ffpi"},
     description="feedforward (lead-lag on the base accelerometer) + PI feedback (chapter 6)",
 ))

@@ -457,8 +457,10 @@ def design(secondary, primary, options: NarrowbandOptions) -> tuple[dict, dict]:
                              time_constant_s=options.time_constant_s, leakage=options.leakage)
 
 
-def benchmark_options(options_type, scenario, base_rms_m_s2: float, command_limit: float):
-    """Targets of a scenario's first segment (or its harmonics of the tracked fundamental)."""
+def benchmark_options(options_type, scenario, plant, base_rms_m_s2: float):
+    """Targets of a scenario's first segment (or its harmonics of the tracked fundamental),
+    at the plant's command limit."""
+    command_limit = float(plant.command_limit)
     first = scenario.segments[0].frequencies_hz
     if scenario.harmonics is not None:
         return options_type(command_limit=command_limit, harmonics=tuple(scenario.harmonics),

@@ -336,8 +336,9 @@ KIND = register_controller(ControllerKind(
     uses_reference=False, tracks_frequency=lambda options: False,
     default_weight_limit=lambda coefficients, options: 1e3 * (options.error_limit
                                                              + options.command_limit),
-    benchmark_options=lambda scenario, base_rms_m_s2, command_limit: LqgOptions(
-        command_limit=command_limit, frequencies_hz=tuple(scenario.segments[0].frequencies_hz)),
+    benchmark_options=lambda scenario, plant, base_rms_m_s2: LqgOptions(
+        command_limit=float(plant.command_limit),
+        frequencies_hz=tuple(scenario.segments[0].frequencies_hz)),
     coefficients_schema={"$ref": "#/$defs/lqg"},
     description="LQG baseline: Kalman filter on an ERA model of S with tone oscillators",
 ))

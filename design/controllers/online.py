@@ -242,12 +242,21 @@ def with_identification_noise(options: OnlineOptions, variance: float) -> Online
                                time_constant_s=rules.online_time_constant_s())
 
 
+def at_plant_noise(options: OnlineOptions, plant) -> OnlineOptions:
+    """The options at the plant's own on-line identification noise, when it has one
+    (``Plant.online_noise_variance``: the thesis's level on the validated rig twin)."""
+    if plant.online_noise_variance is None:
+        return options
+    return with_identification_noise(options, plant.online_noise_variance)
+
+
 KIND = register_controller(ControllerKind(
     name="fxlms-online", code=CODE, build=build, design=design, options=OnlineOptions,
     kernel=online_kernel, uses_reference=False,
     tracks_frequency=lambda options: options.harmonics is not None,
     default_weight_limit=lambda coefficients, options: 10.0 * options.command_limit,
-    benchmark_options=lambda *args: fxlms.benchmark_options(OnlineOptions, *args),
+    benchmark_options=lambda scenario, plant, base_rms_m_s2: at_plant_noise(
+        fxlms.benchmark_options(OnlineOptions, scenario, plant, base_rms_m_s2), plant),
     coefficients_schema={"allOf": [{"$ref": "#/$defs/narrowband"}, {"required": ["online"]}]},
     description="narrow-band FXLMS with on-line FBLMS modelling of S (thesis 7.4-7.5)",
 ))

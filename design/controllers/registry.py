@@ -54,7 +54,9 @@ class ControllerKind:
     uses_reference : the kernel reads the base (reference) accelerometer.
     tracks_frequency : (options) -> whether the kernel follows a measured fundamental.
     default_weight_limit : (coefficients, options) -> weight limit when none is given.
-    benchmark_options : (scenario, base_rms_m_s2, command_limit) -> options for a scenario.
+    benchmark_options : (scenario, plant, base_rms_m_s2) -> options for a scenario on a plant
+        (its targets, the plant's command limit and, where the kind uses them, the plant's
+        other levels).
     coefficients_schema : JSON Schema of the ``coefficients`` block.
     description : one line for help texts.
     """

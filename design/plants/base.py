@@ -72,6 +72,10 @@ class Plant:
     counter_index : state index of each counter of :data:`COUNTER_NAMES` the kernel keeps.
     design_paths : (S, P) models the controllers are designed on, when the plant comes with
         them (an identified plant); None: the benchmark identifies them on the plant.
+    online_noise_variance : the auxiliary noise variance an on-line identification uses on
+        this plant (command unit^2; None: the controller's own default).
+    table : parameters of the shaker table's motion (:mod:`design.plants.table`); None: the
+        table does what it is asked.
     true_secondary_taps : the FIR (command -> error sensor) the plant really realises, when
         known (taps[k] multiplies the command k samples before the output).
     description : JSON-able facts for records and reports.
@@ -92,6 +96,8 @@ class Plant:
     noise_state_index: int = -1
     counter_index: dict[str, int] = field(default_factory=dict)
     design_paths: tuple | None = None
+    online_noise_variance: float | None = None
+    table: dict | None = None
     true_secondary_taps: np.ndarray | None = None
     description: dict = field(default_factory=dict)
 

@@ -393,6 +393,8 @@ def rig_twin(
             else IDENTIFICATION_COMMAND_RMS_N),
         identification_base_rms=1.0,
         sensor_noise_rms=head[RP_NOISE],
+        online_noise_variance=facts.get("online_noise_variance"),
+        table=facts.get("table"),
         noise_state_index=misc + RX_RNG,
         counter_index={"saturated_samples": misc + RX_SAT, "end_stop_samples": misc + RX_STOP},
         description={

@@ -68,8 +68,7 @@ def table_motion(table: dict, demand_m_s2: np.ndarray, fs_hz: float, seed: int) 
 
 def actual_base(plant, demand_m_s2: np.ndarray, seed: int) -> np.ndarray:
     """What the table really does for ``demand_m_s2`` on ``plant``: :func:`table_motion` when
-    the plant's description has a ``table``, else the demand itself."""
-    table = plant.description.get("table")
-    if table is None:
+    the plant has a ``table``, else the demand itself."""
+    if plant.table is None:
         return np.asarray(demand_m_s2, dtype=float)
-    return table_motion(table, demand_m_s2, plant.fs_hz, seed)
+    return table_motion(plant.table, demand_m_s2, plant.fs_hz, seed)

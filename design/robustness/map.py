@@ -68,6 +68,7 @@ from pathlib import Path
 
 import numpy as np
 
+from design import metrics
 from design.benchmark.harness import resolve_scenario, scenario_plant, simulate_run
 from design.closed_loop import command_path
 from design.controllers import Controller
@@ -308,8 +309,7 @@ def _force_scale(plant) -> tuple[float, str]:
 
 
 def _rms_db(off: np.ndarray, on: np.ndarray) -> float:
-    r_on = float(np.sqrt(np.mean(on**2)))
-    r_off = float(np.sqrt(np.mean(off**2)))
+    r_on, r_off = metrics.rms(on), metrics.rms(off)
     if r_on == 0.0 or r_off == 0.0:
         return math.inf if r_on == 0.0 and r_off > 0.0 else 0.0
     return 20.0 * math.log10(r_off / r_on)

@@ -95,20 +95,16 @@ def run_case(case: dict) -> dict:
     ``attenuation_db.seat_pan.6``, ``wk_rms_after.head``); raises on any failure.
     """
     from design import benchmark
-    from design.controllers import controller_kind, design_controller
 
     scenario = case_scenario(case)
     seed = int(case["seed"])
-    kind = controller_kind(case["controller"])
+    kind = case["controller"]
     plant = benchmark.scenario_plant(scenario)
-    secondary, primary, _ = benchmark.scenario_paths(scenario, seed)
     rms = float(np.std(base_signal(scenario, seed, plant.fs_hz).base_m_s2))
-    options = kind.benchmark_options(scenario, rms, float(plant.command_limit))
-    given = {DESIGN_INPUTS[k]: case[k] for k in design_inputs(kind.name) if k in case}
-    controller = design_controller(kind.name, secondary, primary,
-                                   dataclasses.replace(options, **given))
+    given = {DESIGN_INPUTS[k]: case[k] for k in design_inputs(kind) if k in case}
+    controller = benchmark.design_for(scenario, kind, seed, rms, overrides=given)
     drift = tuple(float(case.get(k, 0.0)) for k in DRIFT_INPUTS)
-    record = benchmark.simulate_run(scenario, kind.name, seed, controller=controller,
+    record = benchmark.simulate_run(scenario, kind, seed, controller=controller,
                                     secondary_error=drift if any(drift) else None).record
     return flatten_record(record)
 
