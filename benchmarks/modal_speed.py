@@ -1,4 +1,4 @@
-"""Time of a modal fit of 60 000 samples x 3 outputs against the 30 s budget (issue 11).
+"""Time of a modal fit of 60 000 samples x 3 outputs against a 30 s budget.
 
 The record: eight modes with 0.5-2 % damping in 2-15 Hz (``tests/sysid_synthetic.py``), a
 2-15 Hz random-phase multisine at 400 Hz, 8 periods of 18.75 s, 5 % output noise, three

@@ -1,4 +1,4 @@
-"""The fit/gof/compare/models commands, and every bad input of issue 2 (exit 2, one line)."""
+"""The fit/gof/compare/models commands, and every bad input (exit 2, one line)."""
 
 import json
 from pathlib import Path

@@ -19,7 +19,7 @@ from fitting.models import (
     thesis_parameters,
 )
 
-VERTICAL_REPRODUCTION = {  # seed-notes: Table 3.4 parameters on Table 3.1, in %
+VERTICAL_REPRODUCTION = {  # Table 3.4 parameters on Table 3.1, in %
     "stht_mag": 90.3, "stht_phase": 84.0, "dpmi_mag": 82.5,
     "dpmi_phase": 78.4, "apm_mag": 88.1, "apm_phase": 85.7,
 }

@@ -1,4 +1,4 @@
-"""Runtime loop: the issue 5 judged run on an unseen plant, and C99 runtime == Python runtime."""
+"""Runtime loop: a design from files run on an unseen plant, and C99 runtime == Python runtime."""
 
 from __future__ import annotations
 

@@ -1,9 +1,10 @@
-"""Command line of the sysid area: outputs, and every bad input of issue 3 (exit 2, one line)."""
+"""Command line of the sysid area: outputs, and every bad input (exit 2, one line)."""
 
 import json
 
 import numpy as np
 import pytest
+from cli_checks import expect_bad
 
 from activeseat.cli import main
 from sysid.paths import load_path
@@ -24,14 +25,6 @@ def _white_recording(path, n=4000, seed=0):
 def _write(path, text):
     path.write_text(text)
     return path
-
-
-def _expect_bad(capsys, argv, out, fragment):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("activeseat: error:") and "\n" not in err
-    assert fragment in err
-    assert not out.exists()
 
 
 def test_identify_writes_path_json(tmp_path):
@@ -66,7 +59,7 @@ def test_excite_and_spectra(tmp_path):
 
 def test_excite_over_limit_is_refused(tmp_path, capsys):
     out = tmp_path / "x.csv"
-    _expect_bad(capsys, ["excite", "--type", "A", "--amplitude-mm", "5.5", "--frequencies-hz",
+    expect_bad(capsys, ["excite", "--type", "A", "--amplitude-mm", "5.5", "--frequencies-hz",
                          "20", "--max-accel-g", "5", "--out", str(out)], out, "--max-accel-g")
 
 
@@ -82,7 +75,7 @@ def test_excite_over_limit_is_refused(tmp_path, capsys):
 def test_bad_recordings(tmp_path, capsys, text, fragment):
     data = _write(tmp_path / "bad.csv", text)
     out = tmp_path / "S.json"
-    _expect_bad(capsys, ["identify", "--data", str(data), "--input", "u", "--output",
+    expect_bad(capsys, ["identify", "--data", str(data), "--input", "u", "--output",
                          "seat_pan", "--method", "fir", "--taps", "1", "--out", str(out)],
                 out, fragment)
 
@@ -90,14 +83,14 @@ def test_bad_recordings(tmp_path, capsys, text, fragment):
 def test_unknown_channel(tmp_path, capsys):
     data = _white_recording(tmp_path / "rec.csv", n=600)
     out = tmp_path / "S.json"
-    _expect_bad(capsys, ["identify", "--data", str(data), "--input", "force", "--output",
+    expect_bad(capsys, ["identify", "--data", str(data), "--input", "force", "--output",
                          "seat_pan", "--method", "fir", "--out", str(out)], out, "'force'")
 
 
 def test_fewer_samples_than_taps(tmp_path, capsys):
     data = _white_recording(tmp_path / "rec.csv", n=300)
     out = tmp_path / "S.json"
-    _expect_bad(capsys, ["identify", "--data", str(data), "--input", "u", "--output",
+    expect_bad(capsys, ["identify", "--data", str(data), "--input", "u", "--output",
                          "seat_pan", "--method", "lms", "--taps", "256", "--out", str(out)],
                 out, "--taps")
 
@@ -106,7 +99,7 @@ def test_fewer_samples_than_taps(tmp_path, capsys):
 def test_diverging_step(tmp_path, capsys, method, step):
     data = _white_recording(tmp_path / "rec.csv")
     out = tmp_path / "S.json"
-    _expect_bad(capsys, ["identify", "--data", str(data), "--input", "u", "--output",
+    expect_bad(capsys, ["identify", "--data", str(data), "--input", "u", "--output",
                          "seat_pan", "--method", method, "--taps", "64", "--step", step,
                          "--out", str(out)], out, "diverges")
 

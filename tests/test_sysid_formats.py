@@ -6,6 +6,7 @@ import h5py
 import numpy as np
 import pytest
 import pyuff
+from cli_checks import expect_bad
 from nptdms import ChannelObject, TdmsWriter
 from scipy import io
 from sysid_synthetic import close_pair, multisine_record
@@ -137,20 +138,12 @@ def test_write_frf_refuses_nothing_silently(tmp_path):
         read_frf_uff58(tmp_path / "a.uff", ["z"])
 
 
-def _expect_bad(capsys, argv, out, fragment):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("activeseat: error:") and "\n" not in err
-    assert fragment in err
-    assert not out.exists()
-
-
 @pytest.mark.parametrize("suffix", [".mat", "-v73.mat", ".tdms", ".uff"])
 def test_missing_channel(tmp_path, capsys, record, suffix):
     path = tmp_path / f"rec{suffix}"
     WRITERS[suffix](path, record)
     out = tmp_path / "P.json"
-    _expect_bad(capsys, ["identify", "--data", str(path), "--input", "force", "--output",
+    expect_bad(capsys, ["identify", "--data", str(path), "--input", "force", "--output",
                          "acc4", "--method", "modal", "--out", str(out)], out, "'acc4'")
 
 
@@ -158,19 +151,19 @@ def test_mismatched_lengths_rates_and_units(tmp_path, capsys, record):
     out = tmp_path / "P.json"
     short = dict(record, acc1=record["acc1"][:-5])
     io.savemat(tmp_path / "short.mat", {**short, "fs_hz": FS})
-    _expect_bad(capsys, ["identify", "--data", str(tmp_path / "short.mat"), "--input", "force",
+    expect_bad(capsys, ["identify", "--data", str(tmp_path / "short.mat"), "--input", "force",
                          "--output", "acc1", "--method", "modal", "--out", str(out)], out,
                 "differ in length")
     with TdmsWriter(str(tmp_path / "rates.tdms")) as writer:
         writer.write_segment([
             ChannelObject("g", "force", record["force"], properties={"wf_increment": 1 / FS}),
             ChannelObject("g", "acc1", record["acc1"], properties={"wf_increment": 2 / FS})])
-    _expect_bad(capsys, ["identify", "--data", str(tmp_path / "rates.tdms"), "--input", "force",
+    expect_bad(capsys, ["identify", "--data", str(tmp_path / "rates.tdms"), "--input", "force",
                          "--output", "acc1", "--method", "modal", "--out", str(out)], out,
                 "sampled at")
     write_recording(tmp_path / "unit.csv", FS, {"force": record["force"], "acc1": record["acc1"]},
                     {"force": "N", "acc1": "furlongs"})
-    _expect_bad(capsys, ["spectra", "--data", str(tmp_path / "unit.csv"), "--input", "force",
+    expect_bad(capsys, ["spectra", "--data", str(tmp_path / "unit.csv"), "--input", "force",
                          "--output", "acc1", "--out", str(out)], out, "'furlongs'")
 
 
@@ -182,5 +175,5 @@ def test_mismatched_lengths_rates_and_units(tmp_path, capsys, record):
 def test_bad_band_and_period_cli(tmp_path, capsys, record, extra, fragment):
     data = _write(tmp_path, record)
     out = tmp_path / "P.json"
-    _expect_bad(capsys, ["identify", "--data", str(data), "--input", "force", "--output",
+    expect_bad(capsys, ["identify", "--data", str(data), "--input", "force", "--output",
                          "acc1", "--method", "modal", "--out", str(out), *extra], out, fragment)

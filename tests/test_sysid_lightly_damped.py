@@ -1,4 +1,4 @@
-"""Identification of lightly damped structures under multisine excitation (issue 11)."""
+"""Identification of lightly damped structures under multisine excitation ."""
 
 import numpy as np
 import pytest
