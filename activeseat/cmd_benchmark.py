@@ -140,17 +140,31 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 def _calibrate_fit(as_json: bool) -> int:
     from design.plants.rig_twin import load_rig_parameters
-    from design.plants.validation import TARGET_DB, fit_calibration
+    from design.plants.validation import (
+        TARGET_DB,
+        derive_online_time_constant_s,
+        fit_calibration,
+    )
 
-    shipped = dict(load_rig_parameters()["calibration"])
+    config = load_rig_parameters()
+    shipped = dict(config["calibration"])
     fitted = fit_calibration()
+    derived = {"online_time_constant_s": derive_online_time_constant_s()}
+    shipped_derived = {"online_time_constant_s":
+                       float(config["validated"]["online_time_constant_s"])}
     if as_json:
-        print(json.dumps({"fitted": fitted, "shipped": shipped}, indent=2))
+        print(json.dumps({"fitted": fitted, "shipped": shipped, "derived": derived,
+                          "shipped_derived": shipped_derived}, indent=2))
         return 0
     print(f"fitted to thesis 8.2.1 (6 Hz, path 1, off-line, {TARGET_DB:g} dB at the seat pan):")
     for name, value in fitted.items():
         same = "same as shipped" if shipped.get(name) == value else \
             f"shipped {shipped.get(name)}"
+        print(f"  {name} = {value:g} ({same})")
+    print("derived from the thesis's rig step sizes on the twin's identified paths (not fitted):")
+    for name, value in derived.items():
+        same = "same as shipped" if shipped_derived[name] == value else \
+            f"shipped {shipped_derived[name]}"
         print(f"  {name} = {value:g} ({same})")
     return 0
 

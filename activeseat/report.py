@@ -207,7 +207,9 @@ def _benchmark_section(bench: dict) -> Section:
     section.paragraphs.append(
         "Attenuation (dB) at each target frequency from steady-state spectra, uncontrolled "
         "against controlled with the same seed, over the last seconds of each segment; "
-        "settling = time to stay within 3 dB of the final attenuation (largest over segments); "
+        "settling = time to stay within 3 dB of the final attenuation, adaptation = time to "
+        "first get within 3 dB of it (the thesis's spectrogram reading; largest over "
+        "segments); "
         "Wk r.m.s. at the error sensor (ISO 2631-1), before -> after.")
     rows = []
     for r in bench["records"]:
@@ -216,7 +218,7 @@ def _benchmark_section(bench: dict) -> Section:
         rows.append({
             "scenario": r["scenario"], "controller": r["controller"], "error sensor": sensor,
             "attenuation dB": " ".join(f"{f}:{v:.1f}" for f, v in att.items()) or "-",
-            "settling s": r["settling_s"],
+            "settling s": r["settling_s"], "adaptation s": r["adaptation_s"],
             "Wk rms before": r["wk_rms_before"][sensor], "Wk rms after": r["wk_rms_after"][sensor],
             "force peak N": r["command_peak"], "saturated": r["saturated_fraction"],
             "watchdog": r["watchdog_events"],
@@ -294,9 +296,11 @@ def headline_findings(results: dict) -> pd.DataFrame:
                  "fxlms-online", f)
 
     def settling():
-        return [seg["settling_s"] for seg in records[("rig-switching-sp1", "fxlms")]["segments"]]
+        return [seg["adaptation_s"]
+                for seg in records[("rig-switching-sp1", "fxlms")]["segments"]]
 
-    add("switching 3/6/9 -> 4/8/12 -> 5/10/15 Hz: (re-)adaptation time per segment, fxlms",
+    add("switching 3/6/9 -> 4/8/12 -> 5/10/15 Hz: (re-)adaptation time per segment "
+        "(first within 3 dB of final), fxlms",
         "about 8 s", "every segment <= 8 s",
         lambda: ", ".join("-" if t is None else f"{t:.1f} s" for t in settling()),
         lambda: all(t is not None and t <= 8.0 for t in settling()))

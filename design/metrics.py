@@ -190,3 +190,26 @@ def settling_time(t_s: np.ndarray, att_db: np.ndarray, final_db: float,
         return float(t_s[0])
     last_bad = bad[-1]
     return float(t_s[last_bad + 1]) if last_bad + 1 < t_s.size else float(t_s[-1])
+
+
+
+def adaptation_time_s(t_s: np.ndarray, att_db: np.ndarray, final_db: float,
+                      tolerance_db: float = 3.0, median_s: float = 2.0) -> float:
+    """Adaptation period (s): the first time the attenuation, smoothed by a running median over
+    ``median_s``, comes within ``tolerance_db`` of ``final_db``.
+
+    The way a spectrogram is read by eye ("the initial adaption period is around 8 seconds",
+    thesis 8.4): when the target lines have faded to their controlled level. Unlike
+    :func:`settling_time` ("stays within tolerance") it is not decided by a slow wander of the
+    controlled level: on a rig whose table tone wanders the level of a 20-30 dB notch moves by
+    +-4-6 dB over seconds, longer than the median smooths, and "stays within 3 dB" then reads
+    the wander (20-40 s whatever the step size) instead of the convergence. Returns the track's
+    end when it never gets there (NaN for an empty track).
+    """
+    if att_db.size == 0:
+        return float("nan")
+    if median_s > 0 and t_s.size > 1:
+        points = max(1, round(median_s / float(t_s[1] - t_s[0])))
+        att_db = scipy.ndimage.median_filter(att_db, size=points, mode="nearest")
+    reached = np.flatnonzero(att_db >= final_db - tolerance_db)
+    return float(t_s[reached[0]]) if reached.size else float(t_s[-1])

@@ -68,3 +68,32 @@ def test_attenuation_track_equals_windowed_tone_fits():
         p = [sum(metrics.tone_amplitude(x[e - 1000:e], fs, f) ** 2 for f in (6.0, 12.0))
              for x in (off, on)]
         assert track[i] == pytest.approx(10 * np.log10(p[0] / p[1]), abs=1e-9)
+
+
+
+@pytest.mark.parametrize("tau_s", [1.0, 2.5, 5.0])
+def test_adaptation_time_reads_the_convergence_through_a_wandering_level(tau_s):
+    """A residual power decaying with time constant tau/2 to a 25 dB floor whose level wanders
+    (AR(1), 1.5-s correlation, 3.5 dB r.m.s., as the table's wander moves the notch): over 20
+    records the median period is tau/2 ln((1 - q_inf)/(q_inf (10^0.3 - 1))) within 15 %, while
+    "stays within 3 dB" reads the wander (over 15 s whatever tau)."""
+    t = np.arange(1.0, 40.0, 0.25)
+    q_inf = 10 ** -2.5
+    q = q_inf + (1 - q_inf) * np.exp(-t / (tau_s / 2))
+    a = np.exp(-0.25 / 1.5)
+    periods, stays = [], []
+    for seed in range(20):
+        noise = np.random.default_rng(seed).standard_normal(t.size)
+        att = -10 * np.log10(q) + 3.5 * scipy.signal.lfilter([np.sqrt(1 - a * a)], [1, -a], noise)
+        final = float(np.median(att[t >= 30.0]))
+        periods.append(metrics.adaptation_time_s(t, att, final))
+        stays.append(metrics.settling_time(t, att, final))
+    expected = tau_s / 2 * np.log((1 - q_inf) / (q_inf * (10 ** 0.3 - 1)))
+    assert np.median(periods) == pytest.approx(expected, rel=0.15)
+    assert np.median(stays) > 15.0
+
+
+def test_adaptation_time_of_a_track_that_never_gets_there_is_its_end():
+    t = np.arange(1.0, 40.0, 0.25)
+    assert metrics.adaptation_time_s(t, 0.3 * t, 20.0) == pytest.approx(t[-1])
+    assert metrics.adaptation_time_s(t, np.full(t.size, 20.0), 20.0) == t[0]

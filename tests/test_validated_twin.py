@@ -98,21 +98,29 @@ def test_peak_attenuation_measures_the_drop_and_counts_the_floor():
         metrics.peak_attenuation_db(off, on, FS, 900.0)
 
 
-def test_online_rule_from_the_thesis_simulation_steps():
-    # Table 7.1 on-line 4/8/12 Hz and section 7.8.1 (6 Hz) on S(s) of eq. 7.36:
-    # 2 / (mu |S|^2 fs) = 10.2, 14.3, 17.5, 6.2 s; geometric mean 11.2 s
-    assert rules.online_time_constant_s() == pytest.approx(11.2, abs=0.05)
-    s6 = abs(1.2 * 157.0**2 / ((2j * np.pi * 6) ** 2 + 2 * 0.2 * 157 * 2j * np.pi * 6 + 157**2))
-    assert 2.0 / (2e-4 * s6**2 * FS) == pytest.approx(6.23, abs=0.01)
+def test_online_rule_from_the_rigs_step_sizes():
+    # a path gain that is flat makes tau_k = tau_off mu_anchor / mu_k: the rig's on-line steps
+    # against its off-line 6 Hz step, geometric mean over the 23 steps of 8.2 and Tables 8.1-8.3
+    steps = rules.thesis_step_sizes()
+    mus = [mu for name in rules.RIG_ONLINE_TABLES for mu in steps[name].values()]
+    assert len(mus) == 23
+    flat = 0.25 * 5e-3 / np.exp(np.mean(np.log(mus)))
+    assert rules.rig_online_time_constant_s(lambda path, f: 1.0) == pytest.approx(flat)
+    # path 2 twice as sensitive: its 9 steps (8.2 and Table 8.3) converge twice as fast
+    both = rules.rig_online_time_constant_s(lambda path, f: 2.0 if path == 2 else 1.0)
+    assert both == pytest.approx(flat * 0.5 ** (9 / 23))
+    twin = build_plant("rig-twin")
+    assert twin.online_time_constant_s == 2.23
     options = with_identification_noise(OnlineOptions(command_limit=10.0,
-                                                      frequencies_hz=(6.0,)), 0.4)
+                                                      frequencies_hz=(6.0,)), 0.4,
+                                        twin.online_time_constant_s)
     taps = np.zeros(128)
     taps[1:4] = [0.02, 0.05, 0.01]
     path = PathModel(kind="fir", fs_hz=FS, input="command", output="seat_pan", taps=taps)
     ctrl = design_controller("fxlms-online", path, None, options)
     online = ctrl.config["coefficients"]["online"]
     assert online["aux_noise_variance"] == 0.4
-    assert options.time_constant_s == rules.online_time_constant_s()
+    assert options.time_constant_s == 2.23
     fast = design_controller("fxlms-online", path, None,
                              dataclasses.replace(options, time_constant_s=0.25))
     assert ctrl.params.tolist() != fast.params.tolist()   # the slower time constant
@@ -173,3 +181,11 @@ def test_calibrate_options_are_exclusive(capsys):
 
     assert main(["calibrate", "--fit", "--validate"]) == 2
     assert "not allowed" in capsys.readouterr().err
+
+
+def test_shipped_online_time_constant_is_the_derived_one():
+    from design.plants.rig_twin import load_rig_parameters
+    from design.plants.validation import derive_online_time_constant_s
+
+    shipped = load_rig_parameters()["validated"]["online_time_constant_s"]
+    assert derive_online_time_constant_s() == shipped

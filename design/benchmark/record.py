@@ -20,7 +20,9 @@ def frequency_key(frequency_hz: float) -> str:
 
 def _segment_results(scenario, plant, exc, off, on, switch_on) -> tuple[dict, list[dict]]:
     """Attenuation per sensor and target, and per segment at the error sensor with its
-    settling time (the 2-s running median of the 1-s track against its own final value)."""
+    settling time (the 2-s running median of the 1-s track against its own final value: when it
+    stays within 3 dB) and adaptation time (when it first gets within 3 dB,
+    :func:`design.metrics.adaptation_time_s`)."""
     fs = plant.fs_hz
     broadband = scenario.broadband_band_hz is not None
     nwin = int(scenario.evaluate_s * fs)
@@ -37,7 +39,7 @@ def _segment_results(scenario, plant, exc, off, on, switch_on) -> tuple[dict, li
                 if c == err:
                     seg_att[frequency_key(f)] = value
         start = max(lo, switch_on)
-        settle = float("nan")
+        settle = adapt = float("nan")
         if not broadband and hi - start >= int(2 * fs):
             t, track = metrics.attenuation_track(off[start:hi, err], on[start:hi, err], fs,
                                                  seg.frequencies_hz)
@@ -45,9 +47,11 @@ def _segment_results(scenario, plant, exc, off, on, switch_on) -> tuple[dict, li
             # window), so that a bias between estimators does not count as not settled
             final = float(np.median(track[t >= (w0 - start) / fs]))
             settle = metrics.settling_time(t, track, final)
+            adapt = metrics.adaptation_time_s(t, track, final)
         segments.append({"start_s": lo / fs, "frequencies_hz": list(seg.frequencies_hz),
                          "attenuation_db": seg_att,
-                         "settling_s": settle if np.isfinite(settle) else None})
+                         "settling_s": settle if np.isfinite(settle) else None,
+                         "adaptation_s": adapt if np.isfinite(adapt) else None})
     return attenuation, segments
 
 
@@ -92,6 +96,7 @@ def build_record(scenario, controller_name: str, seed: int, plant, exc, off, on,
     n_on = max(after.size, 1)
     clipped = int(np.count_nonzero(np.abs(after) >= 0.999 * limit))
     settles = [s["settling_s"] for s in segments if s["settling_s"] is not None]
+    adapts = [s["adaptation_s"] for s in segments if s["adaptation_s"] is not None]
     return {
         "scenario": scenario.name,
         "controller": controller_name,
@@ -100,6 +105,7 @@ def build_record(scenario, controller_name: str, seed: int, plant, exc, off, on,
         "attenuation_peak_db": _peak_results(scenario, plant, exc, off, on, switch_on),
         **_comfort(scenario, plant, exc, off, on, switch_on),
         "settling_s": max(settles) if settles else None,
+        "adaptation_s": max(adapts) if adapts else None,
         "command_peak": float(np.max(np.abs(after))) if after.size else 0.0,
         "command_rms": metrics.rms(after) if after.size else 0.0,
         "saturated_fraction": min(1.0, (clipped + counters["saturated_samples"]) / n_on),

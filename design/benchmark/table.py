@@ -27,6 +27,7 @@ def format_table(records: list[dict]) -> str:
             "bound_db": " ".join(f"{f}:{format_bound(bound[f])}" for f in att if f in bound)
             or "-",
             "settling_s": "-" if r["settling_s"] is None else f"{r['settling_s']:.1f}",
+            "adaptation_s": "-" if r.get("adaptation_s") is None else f"{r['adaptation_s']:.1f}",
             "command_peak": f"{r['command_peak']:.1f}",
             "saturated": f"{r['saturated_fraction']:.3f}",
             "watchdog": r["watchdog_events"],

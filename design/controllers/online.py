@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from design.controllers import fxlms, rules
+from design.controllers import fxlms
 from design.controllers.common import (
     P_HEADER,
     S_COUNT,
@@ -233,21 +233,25 @@ def design(secondary, primary, options: OnlineOptions) -> tuple[dict, dict]:
     return coefficients, notes
 
 
-def with_identification_noise(options: OnlineOptions, variance: float) -> OnlineOptions:
+def with_identification_noise(options: OnlineOptions, variance: float,
+                              time_constant_s: float | None = None) -> OnlineOptions:
     """The options at a plant's own (thesis-level) identification noise ``variance``
-    (command unit^2): that noise, and the on-line rule's time constant for the cancellation
-    (:func:`design.controllers.rules.online_time_constant_s`, from the thesis's simulation step
-    sizes)."""
-    return dataclasses.replace(options, aux_noise_variance=float(variance),
-                               time_constant_s=rules.online_time_constant_s())
+    (command unit^2) and, when given, the cancellation's time constant for it (the on-line rule
+    of :func:`design.controllers.rules.rig_online_time_constant_s`)."""
+    options = dataclasses.replace(options, aux_noise_variance=float(variance))
+    if time_constant_s is None:
+        return options
+    return dataclasses.replace(options, time_constant_s=float(time_constant_s))
 
 
 def at_plant_noise(options: OnlineOptions, plant) -> OnlineOptions:
-    """The options at the plant's own on-line identification noise, when it has one
-    (``Plant.online_noise_variance``: the thesis's level on the validated rig twin)."""
+    """The options at the plant's own on-line identification noise and time constant, when it
+    has them (``Plant.online_noise_variance``, ``Plant.online_time_constant_s``: the thesis's
+    level and the rig's on-line rule on the validated rig twin)."""
     if plant.online_noise_variance is None:
         return options
-    return with_identification_noise(options, plant.online_noise_variance)
+    return with_identification_noise(options, plant.online_noise_variance,
+                                     plant.online_time_constant_s)
 
 
 KIND = register_controller(ControllerKind(

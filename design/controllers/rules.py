@@ -17,19 +17,23 @@ Broadband FXLMS (FIR of Lw taps on the measured reference): normalised step
 mu(n) = mu_bar / (Lw P_x'(n) + floor), eq. 7.21 bound mu_bar < 2; an absolute step mu is checked
 against 2 / (Lw P_x') with P_x' = reference_rms^2 sum(S_hat^2) (white reference).
 
-On-line rule (the cancellation's time constant when the plant runs the thesis-level on-line
-identification, :func:`online_time_constant_s`): the thesis's rig step sizes (Tables 8.1-8.3,
-section 8.2) are absolute steps in the rig's signal scaling, which is not known: the amplitude
-A of the synthesised references (eq. 7.37-7.38, A^2 multiplies the rate, eq. 7.46) is not given,
-and with A = 1 and the chapter-6 scaling of the error channel (the conditioner gain that makes
-Table 6.2 the twin's |P/S|) they would give time constants of hours. The thesis's simulation
-(7.8) is in a known scaling: S(s) = 1.2 157^2 / (s^2 + 2 0.2 157 s + 157^2) (eq. 7.36,
-dimensionless), unit references, identification noise on. Its on-line step sizes (Table 7.1
-on-line 4, 8, 12 Hz: 1.3e-4, 8e-5, 5e-5; section 7.8.1: 2e-4 at 6 Hz for the on-line case too)
-are converted to the time constants the thesis designed for, tau_k = 2 / (mu_k |S(j 2 pi f_k)|^2
-fs) = 10.2, 14.3, 17.5 and 6.2 s, and the rule uses their geometric mean, 11.2 s, for every
-tone (the normalised rule above, alpha = 2 / (tau fs)). It is fixed by the thesis's inputs
-alone, before and independently of any rig-twin result.
+On-line rule (the cancellation's time constant on a plant that runs the thesis-level on-line
+identification, :func:`rig_online_time_constant_s`): the thesis's rig step sizes (section 8.2,
+Tables 8.1-8.3) are absolute steps in the rig's signal scaling, whose reference amplitude A is
+not given (eq. 7.37-7.38; A^2 multiplies the rate, eq. 7.46). All of them are in the SAME
+scaling, though, so their ratios are known: a step mu_k at f_k on path p converges with time
+constant tau_k = 2 / (mu_k A^2 |S_p(f_k)|^2 fs), and relative to the off-line 6 Hz step of
+section 8.2 on path 1 (5e-3, the run the validated twin is calibrated on) A drops out:
+
+    tau_k = tau_off mu_anchor |S_1(6 Hz)|^2 / (mu_k |S_p(f_k)|^2),
+
+with tau_off the workbench's off-line rule (:data:`DEFAULT_TIME_CONSTANT_S`, which stands for
+that anchor step). The rule is the geometric mean of tau_k over every on-line cancellation step
+of the rig (section 8.2 both paths, Table 8.1 on-line, Tables 8.2 and 8.3: 23 steps), each on
+the path it was used on, one time constant for every tone (the thesis retuned its steps per
+tone and per switch; a fixed rule does not). It needs |S_p| of the rig: on the validated twin
+the value is derived from its identified paths (:func:`design.plants.validation.
+derive_online_time_constant_s`) and shipped in ``rig_twin.toml``.
 
 The thesis's own step sizes (Tables 7.1, 8.1-8.3 and section 8.2) are available by name; they
 were tuned for the thesis's rig and signal scaling, so they are checked against the bound of
@@ -39,6 +43,7 @@ the S_hat at hand like any other absolute step.
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 import pandas as pd
@@ -48,8 +53,11 @@ from fitting.errors import InputError
 from fitting.shipped import dataset_path
 
 DEFAULT_TIME_CONSTANT_S = 0.25
-# The thesis's simulation step sizes with the identification noise on (section 7.8.1, Table 7.1)
-ONLINE_SIMULATION_TABLES = ("table-7.1-online", "section-7.8.1")
+# The rig's on-line cancellation steps and the path each was used on (thesis 8.2-8.4), and the
+# off-line step that stands for the workbench's off-line rule (section 8.2, path 1, 6 Hz)
+RIG_ONLINE_TABLES = {"section-8.2-sp1-online": 1, "section-8.2-sp2-online": 2,
+                     "table-8.1-online": 1, "table-8.2": 1, "table-8.3": 2}
+RIG_ANCHOR = ("section-8.2-sp1-offline", 6.0, 1)
 NO_GAIN_FRACTION = 1e-3
 
 THESIS_STEP_SIZES_CSV = "thesis_step_sizes.csv"
@@ -73,21 +81,22 @@ def alpha_for_time_constant(time_constant_s: float, fs_hz: float) -> float:
     return 2.0 / (time_constant_s * fs_hz)
 
 
-@functools.cache
-def online_time_constant_s(fs_hz: float = 1000.0) -> float:
-    """The on-line rule's time constant (s): the geometric mean of the time constants
-    2 / (mu_k |S(j 2 pi f_k)|^2 fs) of the thesis's simulation steps with on-line identification
-    (``ONLINE_SIMULATION_TABLES``) on the simulation's S(s) of eq. 7.36 (see module)."""
-    from design.plants.thesis_sim import thesis_sim_transfer_functions
+def rig_online_time_constant_s(gain2, offline_time_constant_s: float = DEFAULT_TIME_CONSTANT_S
+                                ) -> float:
+    """The on-line rule's time constant (s) from the rig's step sizes (see module).
 
-    num, den = thesis_sim_transfer_functions()["secondary"]
-    logs = []
-    for table in ONLINE_SIMULATION_TABLES:
-        for f, mu in thesis_step_sizes()[table].items():
-            s = 2j * np.pi * f
-            gain2 = abs(np.polyval(num, s) / np.polyval(den, s)) ** 2
-            logs.append(np.log(2.0 / (mu * gain2 * fs_hz)))
-    return float(np.exp(np.mean(logs)))
+    Parameters
+    ----------
+    gain2 : callable (path, frequency_hz) -> |S_path(f)|^2 of the rig's secondary path
+        ``path`` (1: seat pan, 2: dummy shoulder), in any one scaling.
+    offline_time_constant_s : the time constant that stands for the anchor step.
+    """
+    table, anchor_f, anchor_path = RIG_ANCHOR
+    anchor = thesis_step_sizes()[table][anchor_f] * gain2(anchor_path, anchor_f)
+    logs = [math.log(offline_time_constant_s * anchor / (mu * gain2(path, f)))
+            for name, path in RIG_ONLINE_TABLES.items()
+            for f, mu in thesis_step_sizes()[name].items()]
+    return math.exp(sum(logs) / len(logs))
 
 
 def secondary_gain(taps: np.ndarray, fs_hz: float, frequencies_hz) -> np.ndarray:

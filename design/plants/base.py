@@ -74,6 +74,8 @@ class Plant:
         them (an identified plant); None: the benchmark identifies them on the plant.
     online_noise_variance : the auxiliary noise variance an on-line identification uses on
         this plant (command unit^2; None: the controller's own default).
+    online_time_constant_s : the cancellation's time constant (s) an on-line FXLMS uses with
+        that noise on this plant (the rig's on-line rule; None: the controller's own default).
     table : parameters of the shaker table's motion (:mod:`design.plants.table`); None: the
         table does what it is asked.
     true_secondary_taps : the FIR (command -> error sensor) the plant really realises, when
@@ -97,6 +99,7 @@ class Plant:
     counter_index: dict[str, int] = field(default_factory=dict)
     design_paths: tuple | None = None
     online_noise_variance: float | None = None
+    online_time_constant_s: float | None = None
     table: dict | None = None
     true_secondary_taps: np.ndarray | None = None
     description: dict = field(default_factory=dict)

@@ -371,6 +371,7 @@ def rig_twin(
         head.update(_realism_parameters(cfg, measurement_noise))
         val = cfg["validated"]
         facts.update(online_noise_variance=xpc_variance_v2(cfg, "online_noise_variance"),
+                     online_time_constant_s=float(val["online_time_constant_s"]),
                      sensor_v_per_m_s2=sensor_volts_per_m_s2(cfg),
                      drive_gain_n_per_v=head[RP_GAIN],
                      xpc_per_command_unit=float(val["drive_gain_n_per_v"]),
@@ -394,6 +395,7 @@ def rig_twin(
         identification_base_rms=1.0,
         sensor_noise_rms=head[RP_NOISE],
         online_noise_variance=facts.get("online_noise_variance"),
+        online_time_constant_s=facts.get("online_time_constant_s"),
         table=facts.get("table"),
         noise_state_index=misc + RX_RNG,
         counter_index={"saturated_samples": misc + RX_SAT, "end_stop_samples": misc + RX_STOP},

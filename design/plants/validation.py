@@ -73,17 +73,39 @@ def fit_calibration(config: dict | None = None) -> dict[str, float]:
     return {CALIBRATED: float(f"{value:.3g}")}
 
 
+def derive_online_time_constant_s(config: dict | None = None) -> float:
+    """The on-line rule's time constant on the validated twin (s, 3 significant digits, the
+    shipped ``[validated] online_time_constant_s``): the rig's on-line steps converted on the
+    twin's S_hat of path 1 (seat pan, ``rig-single-6hz-sp1``) and path 2 (dummy shoulder,
+    ``rig-single-6hz-sp2``), identified as the benchmark identifies them (seed 0)
+    (:func:`design.controllers.rules.rig_online_time_constant_s`)."""
+    from design.benchmark import scenario_paths
+    from design.controllers import rules
+
+    taps = {}
+    for path, name in ((1, "rig-single-6hz-sp1"), (2, "rig-single-6hz-sp2")):
+        secondary, _, _ = scenario_paths(_on_twin(get_scenario(name), config), SEED)
+        taps[path] = (np.asarray(secondary.taps, dtype=float), secondary.fs_hz)
+
+    def gain2(path: int, frequency_hz: float) -> float:
+        return float(rules.secondary_gain(*taps[path], [frequency_hz])[0] ** 2)
+
+    return float(f"{rules.rig_online_time_constant_s(gain2):.3g}")
+
+
 def adaptation_period_s(data, tolerance_db: float = 3.0, median_s: float = 2.0) -> list[float]:
     """The thesis 8.4 measure, per segment: the adaptation period read off the error sensor's
     spectrogram (Figure 8.18: "the initial adaption period is around 8 seconds, and stable
     cancellation for each frequency is seen after the controllers were fully adapted").
 
-    Named ``adaptation_period_s``: the settling time (:func:`design.metrics.settling_time`) of
-    the drop of the target tone lines, uncontrolled vs controlled, in 1-s windows every 0.25 s
-    (a spectrogram's frames), smoothed by a 2-s running median: the seconds from the segment's
-    start (from switch-on for the first) after which the drop stays within ``tolerance_db`` of
+    Named ``adaptation_period_s``: :func:`design.metrics.adaptation_time_s` of the drop of the
+    target tone lines, uncontrolled vs controlled, in 1-s windows every 0.25 s (a
+    spectrogram's frames), smoothed by a 2-s running median: the seconds from the segment's
+    start (from switch-on for the first) until the drop first comes within ``tolerance_db`` of
     its final value (the median over the segment's last ``evaluate_s``); the segment length if
-    it never settles."""
+    it never gets there. (Until session 3 this was the settling time, "stays within 3 dB",
+    which on the validated twin reads the table's wander of the controlled level, 30-40 s
+    whatever the step size; see :func:`design.metrics.adaptation_time_s`.)"""
     sc = data.scenario
     fs = data.fs_hz
     err = data.sensor_names.index(sc.error_sensor)
@@ -94,7 +116,7 @@ def adaptation_period_s(data, tolerance_db: float = 3.0, median_s: float = 2.0) 
         t, track = metrics.attenuation_track(data.off[start:hi, err], data.on[start:hi, err],
                                              fs, seg.frequencies_hz)
         final = float(np.median(track[t >= t[-1] - sc.evaluate_s]))
-        out.append(metrics.settling_time(t, track, final, tolerance_db, median_s))
+        out.append(metrics.adaptation_time_s(t, track, final, tolerance_db, median_s))
     return out
 
 
