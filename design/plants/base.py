@@ -10,6 +10,11 @@ code; everything else (the command line, the benchmark, the scenarios) learns of
 :mod:`design.plants.kernel` (cached on disk); a kind registered with ``code=0`` (a kernel
 defined elsewhere, e.g. in a user's script) runs through the generic loop that takes the kernel
 as an argument, which numba cannot cache: it is compiled once per process.
+
+A multichannel (MC) plant (more than one command or base channel: :attr:`Plant.command_names`,
+:attr:`Plant.base_names`) has the kernel ``kernel(pstate, pparams, base (n_base,),
+commands (n_cmd,), outputs_out)`` with the same one-sample contract; it registers with
+``code=0`` and runs through :func:`design.plants.kernel.open_loop_multichannel`.
 """
 
 from __future__ import annotations
@@ -79,6 +84,8 @@ class Plant:
     true_secondary_taps : the FIR (command -> error sensor) the plant really realises, when
         known (taps[k] multiplies the command k samples before the output).
     description : JSON-able facts for records and reports.
+    command_names : the command channels, in the kernel's order (one: a single-channel plant).
+    base_names : the base-motion channels, in the kernel's order (one: a single-channel plant).
     """
 
     name: str
@@ -100,6 +107,13 @@ class Plant:
     table: dict | None = None
     true_secondary_taps: np.ndarray | None = None
     description: dict = field(default_factory=dict)
+    command_names: tuple[str, ...] = ("command",)
+    base_names: tuple[str, ...] = ("base_accel",)
+
+    @property
+    def multichannel(self) -> bool:
+        """True when the plant has more than one command or base channel."""
+        return len(self.command_names) > 1 or len(self.base_names) > 1
 
     def new_state(self, seed: int = 0) -> np.ndarray:
         """Return a fresh initial state (the plant at rest), its noise generator seeded."""
@@ -122,34 +136,61 @@ class Plant:
                 else 0.0 for name in COUNTER_NAMES}
 
     def simulate(self, base_accel_m_s2, command, seed: int = 0) -> np.ndarray:
-        """Open-loop run: (n,) base acceleration and (n,) command -> (n, sensors) outputs.
+        """Open-loop run -> (n, sensors) outputs.
 
-        Row k holds the sensors sampled at k (row 0: the plant at rest, before any input).
+        Single-channel plant: (n,) base acceleration and (n,) command. Multichannel plant:
+        (n, len(base_names)) base and (n, len(command_names)) commands (a 1-D array is taken as
+        one channel only when the plant has one channel of that kind). Row k holds the sensors
+        sampled at k (row 0: the plant at rest, before any input).
         """
-        from design.plants.kernel import open_loop
+        from design.plants.kernel import open_loop, open_loop_multichannel
 
         base = np.ascontiguousarray(base_accel_m_s2, dtype=float)
         cmd = np.ascontiguousarray(command, dtype=float)
-        if base.ndim != 1 or cmd.shape != base.shape:
-            raise InputError("simulate: base and command must be 1-D arrays of equal length")
         if not (np.all(np.isfinite(base)) and np.all(np.isfinite(cmd))):
             raise InputError("simulate: base and command must be finite")
+        if self.multichannel:
+            base = _channels(base, self.base_names, "base")
+            cmd = _channels(cmd, self.command_names, "command")
+            if base.shape[0] != cmd.shape[0]:
+                raise InputError(f"simulate: base has {base.shape[0]} samples, command "
+                                 f"{cmd.shape[0]}")
+            return open_loop_multichannel(self, self.new_state(int(seed)), base, cmd)
+        if base.ndim != 1 or cmd.shape != base.shape:
+            raise InputError("simulate: base and command must be 1-D arrays of equal length")
         return open_loop(self, self.new_state(int(seed)), base, cmd)
 
     def write_recording(self, path, base_accel_m_s2, command, seed: int = 0) -> Path:
-        """Simulate and write a rig recording CSV (sysid format): base, command, sensors."""
+        """Simulate and write a rig recording CSV (sysid format): base, command, sensors.
+
+        A multichannel plant writes one column per base and command channel (its names); the
+        units of its channels come from ``description["units"]`` where given.
+        """
         from sysid.timeseries import write_recording
 
         outputs = self.simulate(base_accel_m_s2, command, seed)
-        channels = {"base_accel": np.asarray(base_accel_m_s2, dtype=float),
-                    "command": np.asarray(command, dtype=float)}
-        units = {"base_accel": "m/s^2"}
+        base = np.asarray(base_accel_m_s2, dtype=float).reshape(outputs.shape[0], -1)
+        cmd = np.asarray(command, dtype=float).reshape(outputs.shape[0], -1)
+        channels = {name: base[:, j] for j, name in enumerate(self.base_names)}
+        channels.update({name: cmd[:, j] for j, name in enumerate(self.command_names)})
+        units = {name: "m/s^2" for name in self.base_names}
         if self.command_unit:
-            units["command"] = self.command_unit
+            units.update({name: self.command_unit for name in self.command_names})
         for k, name in enumerate(self.sensor_names):
             channels[name] = outputs[:, k]
             units[name] = "1" if self.command_unit == "1" else "m/s^2"
+        units.update(self.description.get("units", {}))
         return write_recording(path, self.fs_hz, channels, units)
+
+
+def _channels(values: np.ndarray, names: tuple[str, ...], what: str) -> np.ndarray:
+    """``values`` as a C-contiguous (n, len(names)) array; a 1-D array only for one name."""
+    if values.ndim == 1 and len(names) == 1:
+        values = values[:, None]
+    if values.ndim != 2 or values.shape[1] != len(names):
+        raise InputError(f"simulate: {what} must be an (n, {len(names)}) array "
+                         f"({', '.join(names)}), got shape {values.shape}")
+    return np.ascontiguousarray(values)
 
 
 @dataclass(frozen=True)

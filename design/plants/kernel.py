@@ -6,6 +6,9 @@ code), so that the loops that call it are ordinary cached numba functions. A pla
 with ``code = 0`` (its kernel defined outside this package) runs through
 :func:`_open_loop_generic`, which takes the kernel as an argument: numba cannot cache such a
 function, so it is compiled once in every process.
+
+A multichannel plant (``Plant.multichannel``: its kernel takes arrays of base and command
+channels) always registers with ``code = 0`` and runs through :func:`open_loop_multichannel`.
 """
 
 from __future__ import annotations
@@ -65,3 +68,25 @@ def open_loop(plant, pstate: np.ndarray, base: np.ndarray, command: np.ndarray) 
     if plant.code in BUILTIN_CODES:
         return _open_loop_builtin(plant.code, pstate, plant.params, base, command, n_sensors)
     return _open_loop_generic(plant.kernel, pstate, plant.params, base, command, n_sensors)
+
+
+@numba.njit
+def _open_loop_multichannel(kernel, pstate, pparams, base, commands, n_sensors):
+    n = base.shape[0]
+    out = np.zeros((n, n_sensors))
+    y = np.zeros(n_sensors)
+    for k in range(n):
+        for c in range(n_sensors):
+            out[k, c] = y[c]
+        kernel(pstate, pparams, base[k], commands[k], y)
+    return out
+
+
+def open_loop_multichannel(plant, pstate: np.ndarray, base: np.ndarray,
+                           commands: np.ndarray) -> np.ndarray:
+    """Run the multichannel ``plant`` from ``pstate`` (mutated) over (n, n_base) base motion
+    and (n, n_cmd) commands (C-contiguous float64); (n, sensors) out, row k sampled at k."""
+    n_sensors = len(plant.sensor_names)
+    return _open_loop_multichannel(plant.kernel, pstate, plant.params,
+                                   np.ascontiguousarray(base, dtype=float),
+                                   np.ascontiguousarray(commands, dtype=float), n_sensors)
