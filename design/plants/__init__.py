@@ -2,13 +2,15 @@
 
 Built in: ``thesis-sim`` (:mod:`design.plants.thesis_sim`), ``rig-twin``
 (:mod:`design.plants.rig_twin`, kernel in :mod:`design.plants.rig_twin_kernel`, calibration
-report in :mod:`design.plants.calibration`) and ``identified`` (a user's seat from its
+report in :mod:`design.plants.calibration`), ``rig-twin-pitch`` (the rig twin in heave and
+pitch with the two actuators driven separately, multichannel: :mod:`design.plants.bounce_pitch`)
+and ``identified`` (a user's seat from its
 identified paths, :mod:`design.plants.identified`; :func:`resolve_plant` reads a PLANT.toml).
 A new plant is one module that builds a :class:`Plant` and calls :func:`register_plant` (see
 CONTRIBUTING.md).
 """
 
-from design.plants import identified, rig_twin, thesis_sim  # importing registers them
+from design.plants import bounce_pitch, identified, rig_twin, thesis_sim  # importing registers them
 from design.plants.base import (
     COUNTER_NAMES,
     PLANT_KINDS,
@@ -20,8 +22,8 @@ from design.plants.base import (
 )
 from fitting.errors import InputError
 
-__all__ = ["COUNTER_NAMES", "PLANT_KINDS", "Occupant", "Plant", "PlantKind", "build_plant",
-           "identified", "register_plant", "resolve_plant", "rig_twin", "thesis_sim"]
+__all__ = ["COUNTER_NAMES", "PLANT_KINDS", "Occupant", "Plant", "PlantKind", "bounce_pitch",
+           "build_plant", "identified", "register_plant", "resolve_plant", "rig_twin", "thesis_sim"]
 
 
 def resolve_plant(name_or_file: str) -> tuple[str, dict]:

@@ -15,6 +15,11 @@ seat's reaction forces): it is computed before the seat's simulation, as a pure 
 demand and the run's seed, and it is what both the seat and the reference accelerometer on the
 table see (:func:`actual_base`). A plant without a ``table`` entry in its description (the
 ideal twin, every other plant) gets its demand back unchanged.
+
+A multichannel plant (``rig-twin-pitch``: base in heave and pitch) keeps one such table per base
+channel, ``table = {"channels": {base name: table parameters}}``; :func:`actual_base_multichannel`
+moves each channel with its own parameters and its own generator (channel j: seed + j
+``CHANNEL_SEED_STRIDE``, so channel 0 moves as the single-channel table does for the same seed).
 """
 
 from __future__ import annotations
@@ -24,8 +29,11 @@ import math
 import numpy as np
 import scipy.signal
 
+from fitting.errors import InputError
+
 TABLE_SEED_OFFSET = 6271   # the table's generator: seed + this (independent of the plant's)
 MEAN_SQUARE_S = 1.0        # time constant of the running mean square (s)
+CHANNEL_SEED_STRIDE = 104729   # seed step between the base channels of a multichannel table
 
 
 def table_parameters(val: dict, tau_rms_s: float) -> dict:
@@ -71,4 +79,23 @@ def actual_base(plant, demand_m_s2: np.ndarray, seed: int) -> np.ndarray:
     the plant has a ``table``, else the demand itself."""
     if plant.table is None:
         return np.asarray(demand_m_s2, dtype=float)
+    if "channels" in plant.table:
+        raise InputError(f"plant {plant.name}: a multichannel base; use "
+                         "actual_base_multichannel")
     return table_motion(plant.table, demand_m_s2, plant.fs_hz, seed)
+
+
+def actual_base_multichannel(plant, demand: np.ndarray, seed: int) -> np.ndarray:
+    """What the table really does for the (n, len(plant.base_names)) ``demand`` (each channel
+    in its unit: m/s^2, rad/s^2): each channel through :func:`table_motion` with its own
+    parameters and generator when the plant has a ``table``, else the demand itself."""
+    d = np.asarray(demand, dtype=float)
+    if d.ndim != 2 or d.shape[1] != len(plant.base_names):
+        raise InputError(f"plant {plant.name}: base demand must be (n, {len(plant.base_names)})"
+                         f", got shape {d.shape}")
+    if plant.table is None:
+        return d.copy()
+    channels = plant.table["channels"]
+    return np.column_stack([
+        table_motion(channels[name], d[:, j], plant.fs_hz, int(seed) + j * CHANNEL_SEED_STRIDE)
+        for j, name in enumerate(plant.base_names)])

@@ -1,0 +1,339 @@
+"""The ``rig-twin-pitch`` plant: the rig twin's seat pan in heave and pitch, two actuators.
+
+:func:`rig_twin_pitch` builds a multichannel :class:`Plant` (commands ``command_front``,
+``command_rear``; base ``base_heave`` m/s^2, ``base_pitch`` rad/s^2) from ``rig_twin.toml``
+(everything the heave-only twin has, with its sources) and ``bounce_pitch.toml`` (the geometry
+and the pitch inertia, each value assumed with its reason). Kernel and layouts:
+:mod:`design.plants.bounce_pitch_kernel`. :func:`heave_pitch` turns the two edge accelerometers
+into the pan centre's heave and pitch (the kernel's derived sensors ``seat_pan_heave``,
+``seat_pan_pitch`` are exactly that).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.signal
+
+from design.plants.base import Occupant, Plant, PlantKind, register_plant
+from design.plants.bounce_pitch_kernel import (
+    BP_ARRAYS,
+    BP_HEAVE_W,
+    BP_PITCH_W,
+    BP_X,
+    N_INPUTS,
+    SENSORS,
+    bounce_pitch_kernel,
+    misc_offset,
+    state_size,
+)
+from design.plants.rig_twin import (
+    FS_HZ,
+    IDENTIFICATION_COMMAND_RMS_N,
+    REALISMS,
+    _check_seat_couplings,
+    _empty_seat,
+    _mass_schedule,
+    _realism_parameters,
+    _resolve_occupant,
+    _scalar_parameters,
+    load_rig_parameters,
+    sensor_volts_per_m_s2,
+    xpc_variance_v2,
+)
+from design.plants.rig_twin_kernel import (
+    RP_AAF,
+    RP_CV,
+    RP_DAC_MAX,
+    RP_DT,
+    RP_FB,
+    RP_FCONT,
+    RP_FNOISE,
+    RP_FPEAK,
+    RP_GAIN,
+    RP_MS,
+    RP_NOISE,
+    RP_NSUB,
+    RP_TAUACT,
+    RX_RNG,
+    RX_SAT,
+    RX_STOP,
+)
+from design.plants.table import table_parameters
+from fitting.errors import InputError
+
+BOUNCE_PITCH_TOML = Path(__file__).with_name("bounce_pitch.toml")
+COMMAND_NAMES = ("command_front", "command_rear")
+BASE_NAMES = ("base_heave", "base_pitch")
+GEOMETRY_KEYS = ("actuator_front_x_m", "actuator_rear_x_m", "suspension_front_x_m",
+                 "suspension_rear_x_m", "guide_x_m", "sensor_front_x_m", "sensor_rear_x_m",
+                 "occupant_x_m")
+
+
+@dataclass(frozen=True)
+class PanGeometry:
+    """Positions along the pan (m, forward positive, from its centre) and its pitch inertia."""
+
+    pan_length_m: float
+    actuator_front_x_m: float
+    actuator_rear_x_m: float
+    suspension_front_x_m: float
+    suspension_rear_x_m: float
+    guide_x_m: float
+    sensor_front_x_m: float
+    sensor_rear_x_m: float
+    occupant_x_m: float
+    pitch_inertia_kg_m2: float
+
+    def positions(self) -> list[float]:
+        """The positions in the kernel's order (``BP_X`` slots)."""
+        return [getattr(self, key) for key in GEOMETRY_KEYS]
+
+
+def heave_pitch(front, rear, geometry: PanGeometry):
+    """The pan centre's heave (m/s^2) and pitch (rad/s^2) accelerations from the vertical
+    accelerations ``front`` and ``rear`` (m/s^2) at the edge sensors of ``geometry``.
+
+    A rigid pan: a(x) = heave + x pitch, so pitch = (front - rear) / (x_f - x_r) and
+    heave = front - x_f pitch. Works on numbers and arrays alike.
+    """
+    span = geometry.sensor_front_x_m - geometry.sensor_rear_x_m
+    pitch = (np.asarray(front, dtype=float) - np.asarray(rear, dtype=float)) / span
+    return np.asarray(front, dtype=float) - geometry.sensor_front_x_m * pitch, pitch
+
+
+def load_pitch_parameters(path=None) -> dict:
+    """Read ``bounce_pitch.toml`` (default: the shipped one beside this module)."""
+    toml_path = Path(path) if path is not None else BOUNCE_PITCH_TOML
+    try:
+        return tomllib.loads(toml_path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{toml_path}: not valid TOML ({error})") from None
+
+
+def pan_geometry(pitch_cfg: dict, seat_mass_kg: float) -> PanGeometry:
+    """The :class:`PanGeometry` of a parsed ``bounce_pitch.toml`` (checked)."""
+    geo = pitch_cfg["geometry"]
+    values = {}
+    for key in ("pan_length_m", *GEOMETRY_KEYS):
+        value = geo.get(key)
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(
+                value):
+            raise InputError(f"bounce_pitch.toml [geometry]: {key} must be a number")
+        values[key] = float(value)
+    length = values["pan_length_m"]
+    half = 0.5 * length
+    if length <= 0 or any(abs(values[k]) > half for k in GEOMETRY_KEYS):
+        raise InputError("bounce_pitch.toml [geometry]: positions must lie on the pan "
+                         f"(|x| <= {half:g} m)")
+    for front, rear in (("actuator_front_x_m", "actuator_rear_x_m"),
+                        ("suspension_front_x_m", "suspension_rear_x_m"),
+                        ("sensor_front_x_m", "sensor_rear_x_m")):
+        if values[front] <= values[rear]:
+            raise InputError(f"bounce_pitch.toml [geometry]: {front} must be ahead of {rear}")
+    inertia = (pitch_cfg.get("pan") or {}).get("pitch_inertia_kg_m2",
+                                                 seat_mass_kg * length**2 / 12.0)
+    if not (isinstance(inertia, int | float) and math.isfinite(inertia) and inertia > 0):
+        raise InputError("bounce_pitch.toml [pan]: pitch_inertia_kg_m2 must be > 0")
+    return PanGeometry(**values, pitch_inertia_kg_m2=float(inertia))
+
+
+def bounce_pitch_linear_system(occupant_mass, damping, stiffness, seat_damping, seat_stiffness,
+                               geometry: PanGeometry, seat_mass_kg: float,
+                               spring_n_per_m: float, viscous_n_s_per_m: float,
+                               actuator_tau_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous linear part (A, B) in x = [z, theta, z', theta', r (n), r' (n), F_f, F_r].
+
+    Inputs u = [base heave, base pitch, demand front, demand rear, non-linear force and moment
+    on the pan]. With e(x) = [1, x]: M_q (q'' + [a_z, alpha]) = -(K_q q + C_q q') + e(x_o)
+    (c_seat (r' - e(x_o) q') + k_seat (r - e(x_o) q)) + e(x_af) F_f + e(x_ar) F_r + [f, m],
+    M_q = diag(m_s, J), K_q = sum over the two units (k/2) e e^T (C_q alike); body rows:
+    M r'' = c_seat e(x_o) q' + k_seat e(x_o) q - C r' - K r - M 1 (a_z + x_o alpha);
+    F' = (demand - F) / tau. Spring and viscous damping are the whole suspension's at the pan.
+    """
+    n = occupant_mass.shape[0]
+    m = 6 + 2 * n
+    a = np.zeros((m, m))
+    b = np.zeros((m, N_INPUTS))
+    e_o = np.array([1.0, geometry.occupant_x_m])
+    k_q = np.zeros((2, 2))
+    for x in (geometry.suspension_front_x_m, geometry.suspension_rear_x_m):
+        k_q += 0.5 * np.outer([1.0, x], [1.0, x])
+    c_q = viscous_n_s_per_m * k_q + seat_damping.sum() * np.outer(e_o, e_o)
+    k_q = spring_n_per_m * k_q + seat_stiffness.sum() * np.outer(e_o, e_o)
+    mq_inv = np.diag([1.0 / seat_mass_kg, 1.0 / geometry.pitch_inertia_kg_m2])
+    a[0:2, 2:4] = np.eye(2)
+    a[2:4, 0:2] = -mq_inv @ k_q
+    a[2:4, 2:4] = -mq_inv @ c_q
+    a[2:4, 4:4 + n] = mq_inv @ np.outer(e_o, seat_stiffness)
+    a[2:4, 4 + n:4 + 2 * n] = mq_inv @ np.outer(e_o, seat_damping)
+    a[2:4, m - 2:m] = mq_inv @ np.array([[1.0, 1.0], [geometry.actuator_front_x_m,
+                                                      geometry.actuator_rear_x_m]])
+    a[4:4 + n, 4 + n:4 + 2 * n] = np.eye(n)
+    minv = np.linalg.inv(occupant_mass) if np.any(occupant_mass) else np.zeros((n, n))
+    a[4 + n:4 + 2 * n, 0:2] = minv @ np.outer(seat_stiffness, e_o)
+    a[4 + n:4 + 2 * n, 2:4] = minv @ np.outer(seat_damping, e_o)
+    a[4 + n:4 + 2 * n, 4:4 + n] = -minv @ stiffness
+    a[4 + n:4 + 2 * n, 4 + n:4 + 2 * n] = -minv @ damping
+    a[m - 2, m - 2] = a[m - 1, m - 1] = -1.0 / actuator_tau_s
+    b[2:4, 0:2] = -np.eye(2)
+    if np.any(occupant_mass):
+        b[4 + n:4 + 2 * n, 0] = -1.0
+        b[4 + n:4 + 2 * n, 1] = -geometry.occupant_x_m
+    b[m - 2, 2] = b[m - 1, 3] = 1.0 / actuator_tau_s
+    b[2:4, 4:6] = mq_inv
+    return a, b
+
+
+def _parameter_vector(cfg: dict, occ: Occupant, empty: bool, head: dict[int, float],
+                      geometry: PanGeometry, mass_factor: float, fs_hz: float) -> np.ndarray:
+    """The rig twin's head slots, positions and weights, continuous (A, B) and [Ad | Bd]."""
+    body = occ.system
+    n = body.mass_kg.shape[0]
+    sus = cfg["suspension"]
+    params = np.zeros(BP_ARRAYS)
+    params[RP_GAIN] = 1.0
+    for key, value in head.items():
+        params[key] = value
+    b, a = scipy.signal.butter(2, float(cfg["measurement"]["antialias_cutoff_hz"]), fs=fs_hz)
+    params[RP_AAF:RP_AAF + 5] = [b[0], b[1], b[2], a[1], a[2]]
+    params[BP_X:BP_X + len(GEOMETRY_KEYS)] = geometry.positions()
+    span = geometry.sensor_front_x_m - geometry.sensor_rear_x_m
+    params[BP_HEAVE_W:BP_HEAVE_W + 2] = [-geometry.sensor_rear_x_m / span,
+                                         geometry.sensor_front_x_m / span]
+    params[BP_PITCH_W] = 1.0 / span
+    a_c, b_c = bounce_pitch_linear_system(
+        np.zeros((n, n)) if empty else body.mass_kg * mass_factor, body.damping_n_s_per_m,
+        body.stiffness_n_per_m, body.seat_damping_n_s_per_m, body.seat_stiffness_n_per_m,
+        geometry, float(sus["seat_mass_kg"]),
+        float(sus["spring_n_per_m"]) / float(sus["lever_ratio"]) ** 2, head[RP_CV],
+        head[RP_TAUACT])
+    ad, bd, *_ = scipy.signal.cont2discrete(
+        (a_c, b_c, np.eye(a_c.shape[0]), np.zeros(b_c.shape)), head[RP_DT] / head[RP_NSUB],
+        method="zoh")
+    params = np.concatenate([params, a_c.ravel(), b_c.ravel(), np.hstack([ad, bd]).ravel()])
+    if not np.all(np.isfinite(params)):
+        raise InputError("rig-twin-pitch: non-finite parameter (check the TOML files)")
+    return params
+
+
+def _pitch_table(table: dict, arm_m: float) -> dict:
+    """The table's pitch channel: the heave channel's wander, distortion and floor of a
+    vertical actuator at ``arm_m`` seen in pitch (``bounce_pitch.toml`` [table_pitch])."""
+    return {**table, "h2_per_m_s2": table["h2_per_m_s2"] * arm_m,
+            "h3_per_m_s2_sq": table["h3_per_m_s2_sq"] * arm_m**2,
+            "floor_rms_m_s2": table["floor_rms_m_s2"] / arm_m}
+
+
+def _per_actuator(head: dict[int, float], count: float, validated: bool) -> None:
+    """The rig twin's force values (both actuators together) as one actuator's."""
+    for key in (RP_FPEAK, RP_FCONT):
+        head[key] /= count
+    if validated:
+        head[RP_GAIN] /= count
+        head[RP_FB] /= count        # the dead zone of the summed force, split evenly
+        head[RP_FNOISE] /= math.sqrt(count)   # independent noise in each drive
+
+
+def rig_twin_pitch(
+    occupant: Occupant | str | None = "model",
+    occupant_mass_kg: float | None = None,
+    measurement_noise: bool = True,
+    config: dict | None = None,
+    pitch_config: dict | None = None,
+    occupant_parameters: dict | None = None,
+    realism: str | None = None,
+) -> Plant:
+    """Build the rig-twin-pitch plant (multichannel: see the module docstring).
+
+    Parameters
+    ----------
+    occupant : "model" (5-DOF joint fit), "dummy", None (empty seat) or an :class:`Occupant`;
+        heave only, its force on the pan at ``occupant_x_m``.
+    occupant_mass_kg : total occupant mass (masses scaled, 40-120 kg); default as rig-twin.
+    measurement_noise : False switches off accelerometer noise and quantisation.
+    config : parsed ``rig_twin.toml`` (default: the shipped one).
+    pitch_config : parsed ``bounce_pitch.toml`` (default: the shipped one).
+    occupant_parameters : parameters of the 5-DOF model instead of the shipped fit.
+    realism : "validated" (commands in V, the rig's imperfections, the table's motion) or
+        "ideal" (linear limit, commands = force demand per actuator in N); default: the TOML's.
+    """
+    cfg = config or load_rig_parameters()
+    pitch_cfg = pitch_config or load_pitch_parameters()
+    fs_hz = float(cfg.get("fs_hz", FS_HZ))
+    occ = _resolve_occupant(occupant, occupant_parameters, cfg)
+    empty = occ is None
+    occ = _empty_seat() if empty else occ
+    _check_seat_couplings(occ)
+    schedule = _mass_schedule(occ, empty, occupant_mass_kg, None, cfg, fs_hz)
+    head = _scalar_parameters(cfg, occ, schedule, 0.0, measurement_noise, fs_hz)
+    realism = str(cfg.get("realism", "validated")) if realism is None else realism
+    if realism not in REALISMS:
+        raise InputError(f"rig-twin-pitch: realism must be one of {', '.join(REALISMS)}, "
+                         f"got {realism!r}")
+    validated = realism == "validated"
+    if validated:
+        head.update(_realism_parameters(cfg, measurement_noise))
+    count = float(cfg["actuator"]["count"])
+    if count != len(COMMAND_NAMES):
+        raise InputError("rig_twin.toml [actuator]: rig-twin-pitch needs count = 2")
+    _per_actuator(head, count, validated)
+    geometry = pan_geometry(pitch_cfg, head[RP_MS])
+    facts: dict = {"realism": realism, "geometry": geometry.__dict__.copy()}
+    table = None
+    if validated:
+        val = cfg["validated"]
+        heave = table_parameters(val, cfg["calibration"]["table_delay_wander_rms_s"])
+        table = {"channels": {"base_heave": heave,
+                              "base_pitch": _pitch_table(heave, float(
+                                  pitch_cfg["table_pitch"]["arm_m"]))}}
+        facts.update(online_noise_variance=xpc_variance_v2(cfg, "online_noise_variance"),
+                     sensor_v_per_m_s2=sensor_volts_per_m_s2(cfg),
+                     drive_gain_n_per_v=head[RP_GAIN],
+                     xpc_per_command_unit=float(val["drive_gain_n_per_v"]),
+                     calibrated=dict(cfg["calibration"]))
+    n = occ.system.mass_kg.shape[0]
+    misc = misc_offset(n)
+    limit = head[RP_DAC_MAX] if validated else head[RP_FPEAK]
+    return Plant(
+        name="rig-twin-pitch",
+        code=0,
+        fs_hz=fs_hz,
+        sensor_names=SENSORS,
+        command_unit=str(cfg["validated"]["command_unit"]) if validated else "N",
+        command_limit=limit,
+        kernel=bounce_pitch_kernel,
+        params=_parameter_vector(cfg, occ, empty, head, geometry, schedule[0], fs_hz),
+        initial_state=np.zeros(state_size(n)),
+        identification_command_rms=(
+            math.sqrt(xpc_variance_v2(cfg, "identification_noise_variance")) if validated
+            else IDENTIFICATION_COMMAND_RMS_N / count),
+        identification_base_rms=1.0,
+        sensor_noise_rms=head[RP_NOISE],
+        online_noise_variance=facts.get("online_noise_variance"),
+        table=table,
+        noise_state_index=misc + RX_RNG,
+        counter_index={"saturated_samples": misc + RX_SAT, "end_stop_samples": misc + RX_STOP},
+        description={
+            "occupant": "empty" if empty else occ.name,
+            "occupant_mass_kg": 0.0 if empty else schedule[0] * occ.total_mass_kg,
+            "command_limit": limit,
+            "continuous_force_n_per_actuator": head[RP_FCONT],
+            "identification_base_rms": {
+                "base_heave": 1.0,
+                "base_pitch": float(pitch_cfg["identification"]["base_pitch_rms_rad_s2"])},
+            "units": {"base_pitch": "rad/s^2", "seat_pan_pitch": "rad/s^2"},
+            **facts,
+        },
+        command_names=COMMAND_NAMES,
+        base_names=BASE_NAMES,
+    )
+
+
+KIND = register_plant(PlantKind("rig-twin-pitch", rig_twin_pitch,
+                                "the rig twin in heave and pitch: front and rear actuator "
+                                "driven separately, base in heave and pitch (multichannel)"))
