@@ -14,13 +14,22 @@ A scenario is a TOML file (``SCENARIO.toml``); the shipped suite is ``datasets/s
   ``fundamental_channel`` of the recording in Hz);
 - ``[[disturbances]]`` added to the base and not targets (``frequency_hz``, ``amplitude_g`` or
   ``amplitude_m_s2``);
+- base pitch for a multichannel plant (base in heave and pitch, e.g. ``rig-twin-pitch``): a
+  segment's ``pitch_amplitudes_rad_s2`` (one per tone, rad/s^2, never scaled by ``peak_*``)
+  and ``pitch_phase_deg`` (one per tone, default 0: the pitch tone's phase lead over the heave
+  tone of the same frequency, whose phase comes from the seed); segments without them have no
+  pitch. Not with ``harmonics``;
+- ``error_sensors`` (a multichannel plant's error sensors, e.g. ``["seat_pan_front",
+  "seat_pan_rear"]``; default none);
 - ``error_sensor`` (default ``error``), ``switch_on_s``, ``duration_s``, ``evaluate_s`` (the
   steady window at the end of each segment), ``secondary_taps`` (FIR length of the benchmark's
   identification).
 
 Unknown keys are errors. ``base_signal(scenario, seed, fs_hz)`` builds the base acceleration,
-the measured fundamental track and the segment bounds; tone phases and broadband noise come
-from ``seed`` (numpy ``default_rng``), so a run is a pure function of its inputs.
+the measured fundamental track and the segment bounds (and the base pitch, when the scenario has
+one); ``base_signal_multichannel`` the (n, 2) [heave, pitch] base of a multichannel plant. Tone
+phases and broadband noise come from ``seed`` (numpy ``default_rng``; the pitch draws nothing),
+so a run is a pure function of its inputs.
 """
 
 from __future__ import annotations
@@ -43,7 +52,7 @@ from fitting.units import GRAVITY_M_S2
 TOP_KEYS = {"description", "plant", "plant_options", "segments", "error_sensor", "switch_on_s",
             "duration_s", "evaluate_s", "secondary_taps", "peak_g", "peak_m_s2", "harmonics",
             "fundamental_hz", "fundamental_channel", "targets_hz", "broadband", "base",
-            "disturbances"}
+            "disturbances", "error_sensors"}
 
 
 @dataclass(frozen=True)
@@ -53,6 +62,8 @@ class Segment:
     start_s: float
     frequencies_hz: tuple[float, ...]
     amplitudes: tuple[float, ...]
+    pitch_amplitudes_rad_s2: tuple[float, ...] = ()   # () : no base pitch
+    pitch_phase_deg: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -76,6 +87,7 @@ class Scenario:
     secondary_taps: int = 128
     recorded_base: tuple[str, str] | None = None    # (recording file, channel)
     fundamental_channel: str | None = None   # the recording's fundamental (Hz), harmonics mode
+    error_sensors: tuple[str, ...] = ()      # a multichannel plant's error sensors
 
     @property
     def targets_per_segment(self) -> list[tuple[float, ...]]:
@@ -116,19 +128,37 @@ def _segments(raw: dict, where: str) -> tuple[Segment, ...]:
     out = []
     for i, item in enumerate(raw.get("segments") or []):
         w = f"{where}: segments[{i}]"
-        seg = _table(item, w, {"start_s", "frequencies_hz", "amplitudes"},
+        seg = _table(item, w, {"start_s", "frequencies_hz", "amplitudes",
+                               "pitch_amplitudes_rad_s2", "pitch_phase_deg"},
                      {"start_s", "frequencies_hz"})
         freqs = _numbers(seg["frequencies_hz"], f"{w}.frequencies_hz", positive=True)
         amps = (_numbers(seg["amplitudes"], f"{w}.amplitudes", nonneg=True)
                 if "amplitudes" in seg else (1.0,) * len(freqs))
         if len(amps) != len(freqs):
             raise InputError(f"{w}: amplitudes and frequencies_hz differ in length")
-        out.append(Segment(_number(seg["start_s"], f"{w}.start_s", nonneg=True), freqs, amps))
+        out.append(Segment(_number(seg["start_s"], f"{w}.start_s", nonneg=True), freqs, amps,
+                           *_pitch(seg, w, len(freqs))))
     if any(b.start_s <= a.start_s for a, b in itertools.pairwise(out)):
         raise InputError(f"{where}: segments must start at increasing times")
     if out and out[0].start_s != 0.0:
         raise InputError(f"{where}: the first segment must start at 0 s")
     return tuple(out)
+
+
+def _pitch(seg: dict, where: str, n_tones: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """A segment's (pitch amplitudes rad/s^2, pitch phases deg), () for none."""
+    if "pitch_amplitudes_rad_s2" not in seg:
+        if "pitch_phase_deg" in seg:
+            raise InputError(f"{where}: pitch_phase_deg: needs pitch_amplitudes_rad_s2")
+        return (), ()
+    amps = _numbers(seg["pitch_amplitudes_rad_s2"], f"{where}.pitch_amplitudes_rad_s2",
+                    nonneg=True)
+    phases = (_numbers(seg["pitch_phase_deg"], f"{where}.pitch_phase_deg")
+              if "pitch_phase_deg" in seg else (0.0,) * n_tones)
+    if not len(amps) == len(phases) == n_tones:
+        raise InputError(f"{where}: pitch_amplitudes_rad_s2 and pitch_phase_deg need one value "
+                         "per tone of frequencies_hz")
+    return amps, phases
 
 
 def _disturbances(raw: dict, where: str) -> tuple[tuple[float, float], ...]:
@@ -186,6 +216,8 @@ def _harmonics(raw: dict, where: str, fields: dict) -> dict:
                 raise InputError(f"{where}: {key}: only with harmonics")
         return out
     out["harmonics"] = _numbers(raw["harmonics"], f"{where}: harmonics", positive=True)
+    if any(s.pitch_amplitudes_rad_s2 for s in fields["segments"]):
+        raise InputError(f"{where}: harmonics: base pitch needs explicit frequencies_hz")
     if "fundamental_channel" in raw:
         if "recorded_base" not in fields:
             raise InputError(f"{where}: fundamental_channel: needs a recorded base")
@@ -214,6 +246,9 @@ def parse_scenario(raw: dict, name: str, where: str, folder: Path) -> Scenario:
     options = raw.get("plant_options") or {}
     if not isinstance(options, dict):
         raise InputError(f"{where}: plant_options: expected a table")
+    sensors = raw.get("error_sensors", [])
+    if not isinstance(sensors, list) or not all(isinstance(v, str) and v for v in sensors):
+        raise InputError(f"{where}: error_sensors: expected a list of sensor names")
     taps = raw.get("secondary_taps", 128)
     if isinstance(taps, bool) or not isinstance(taps, int) or taps < 2:
         raise InputError(f"{where}: secondary_taps: expected an integer >= 2, got {taps!r}")
@@ -224,7 +259,8 @@ def parse_scenario(raw: dict, name: str, where: str, folder: Path) -> Scenario:
         switch_on_s=_number(raw.get("switch_on_s", 5.0), f"{where}: switch_on_s", nonneg=True),
         duration_s=_number(raw.get("duration_s", 30.0), f"{where}: duration_s", positive=True),
         evaluate_s=_number(raw.get("evaluate_s", 10.0), f"{where}: evaluate_s", positive=True),
-        secondary_taps=taps, disturbances=_disturbances(raw, where), **fields)
+        secondary_taps=taps, disturbances=_disturbances(raw, where),
+        error_sensors=tuple(sensors), **fields)
     if scenario.switch_on_s >= scenario.duration_s:
         raise InputError(f"{where}: switch_on_s must be before the end (duration_s)")
     if scenario.segments[-1].start_s >= scenario.duration_s:
@@ -263,11 +299,13 @@ def get_scenario(name_or_path: str) -> Scenario:
 # ----------------------------------------------------------------------------- signals
 @dataclass(frozen=True)
 class Excitation:
-    """Base acceleration (m/s^2), the measured fundamental (Hz, NaN if none), per sample."""
+    """Base acceleration (m/s^2), the measured fundamental (Hz, NaN if none), per sample; the
+    base pitch acceleration (rad/s^2) when the scenario has one, else None."""
 
     base_m_s2: np.ndarray
     fundamental_hz: np.ndarray
     segment_bounds: tuple[tuple[int, int], ...]
+    base_pitch_rad_s2: np.ndarray | None = None
 
 
 def _recorded(scenario: Scenario, n: int, fs_hz: float) -> tuple[np.ndarray, np.ndarray]:
@@ -302,6 +340,7 @@ def base_signal(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> Excitat
     n = round(scenario.duration_s * fs_hz)
     t = np.arange(n) / fs_hz
     base = np.zeros(n)
+    pitch = np.zeros(n) if any(s.pitch_amplitudes_rad_s2 for s in scenario.segments) else None
     fundamental = np.full(n, np.nan)
     bounds = []
     starts = [round(s.start_s * fs_hz) for s in scenario.segments] + [n]
@@ -317,6 +356,11 @@ def base_signal(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> Excitat
         if scenario.peak_m_s2 is not None:
             part = part * (scenario.peak_m_s2 / np.max(np.abs(part)))
         base[lo:hi] = part
+        if seg.pitch_amplitudes_rad_s2:
+            pitch[lo:hi] = sum(a * np.sin(2 * np.pi * f * tt + p + np.radians(d))
+                               for f, a, p, d in zip(seg.frequencies_hz,
+                                                     seg.pitch_amplitudes_rad_s2, phases,
+                                                     seg.pitch_phase_deg, strict=True))
         if scenario.harmonics is not None:
             fundamental[lo:hi] = seg.frequencies_hz[0] / scenario.harmonics[0]
     if scenario.recorded_base is not None:
@@ -328,4 +372,13 @@ def base_signal(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> Excitat
                                   output="sos")
         noise = scipy.signal.sosfilt(sos, rng.standard_normal(n + 5000))[5000:]
         base += noise * (scenario.broadband_rms_m_s2 / np.std(noise))
-    return Excitation(base, fundamental, tuple(bounds))
+    return Excitation(base, fundamental, tuple(bounds), pitch)
+
+
+def base_signal_multichannel(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> np.ndarray:
+    """The (n, 2) base of a plant moving in heave and pitch: column 0 the heave (m/s^2,
+    ``base_signal(...).base_m_s2``), column 1 the pitch (rad/s^2; zeros without pitch tones)."""
+    excitation = base_signal(scenario, seed, fs_hz)
+    pitch = (np.zeros_like(excitation.base_m_s2) if excitation.base_pitch_rad_s2 is None
+             else excitation.base_pitch_rad_s2)
+    return np.column_stack([excitation.base_m_s2, pitch])

@@ -174,3 +174,54 @@ def test_bad_geometry_is_refused():
     cfg["geometry"] = dict(cfg["geometry"], actuator_front_x_m=0.4)
     with pytest.raises(InputError, match="on the pan"):
         build_plant("rig-twin-pitch", pitch_config=cfg)
+
+
+def _lockin_iteration(plant, base, freqs, gains, update, iterations):
+    """Iterate per-tone complex commands c <- c - update(G, residual) on ``plant`` under
+    ``base``; return the [heave, pitch] tones (per frequency) uncontrolled and at the end."""
+    idx = [plant.sensor_index("seat_pan_heave"), plant.sensor_index("seat_pan_pitch")]
+    n = base.shape[0]
+
+    def run(cs):
+        u = np.zeros((n, 2))
+        for f, c in zip(freqs, cs, strict=True):
+            u += np.column_stack([_cos(c[0], f)[:n], _cos(c[1], f)[:n]])
+        y = plant.simulate(base, u)
+        return [_tone(y, f)[idx] for f in freqs]
+
+    cs = [np.zeros(2, complex) for _ in freqs]
+    d = run(cs)
+    for _ in range(iterations):
+        r = run(cs)
+        cs = [c - update(g, rr) for c, g, rr in zip(cs, gains, r, strict=True)]
+    return d, run(cs)
+
+
+def test_scenario_pitch_stays_with_both_actuators_alike_and_goes_with_two():
+    """rig-bounce-pitch on the validated twin (noise off, the table's demand): per tone, one
+    command sent to both actuators alike, iterated on the heave, cancels the heave but leaves
+    the pitch within 3 dB (the scenario's pitch phase); two commands cancel both."""
+    from design.scenarios import base_signal_multichannel, get_scenario
+
+    scenario = get_scenario("rig-bounce-pitch")
+    plant = build_plant(scenario.plant, measurement_noise=False)
+    base = base_signal_multichannel(scenario, 0, FS_HZ)[:N]
+    freqs = scenario.segments[0].frequencies_hz
+    idx = [plant.sensor_index("seat_pan_heave"), plant.sensor_index("seat_pan_pitch")]
+    gains = []
+    for f in freqs:
+        g = np.zeros((2, 2), complex)
+        for j in range(2):
+            u = np.zeros((N, 2))
+            u[:, j] = _cos(0.2, f)
+            g[:, j] = _tone(plant.simulate(np.zeros((N, 2)), u), f)[idx] / 0.2
+        gains.append(g)
+    d, alike = _lockin_iteration(plant, base, freqs, gains,
+                                 lambda g, r: np.full(2, 0.3 * r[0] / g[0].sum()), 20)
+    two = _lockin_iteration(plant, base, freqs, gains,
+                            lambda g, r: 0.3 * np.linalg.solve(g, r), 20)[1]
+    for k in range(len(freqs)):
+        alike_db = 20 * np.log10(np.abs(alike[k]) / np.abs(d[k]))
+        two_db = 20 * np.log10(np.abs(two[k]) / np.abs(d[k]))
+        assert alike_db[0] < -20.0 and alike_db[1] > -3.0, (freqs[k], alike_db)
+        assert np.all(two_db < -20.0), (freqs[k], two_db)
