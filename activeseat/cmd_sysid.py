@@ -104,9 +104,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     idn = subparsers.add_parser("identify", help="identify a path (FIR, modal, LMS, FBLMS)")
     idn.add_argument("--data", required=True,
                      help="recording (.csv, .mat, .tdms, .uff/.unv) or a UFF 58 file of FRFs"
-                          " (modal) (required)")
-    idn.add_argument("--input", default=None,
-                     help="input channel name (required unless --data holds FRFs)")
+                          " (modal); with several inputs (MIMO) also several comma-separated"
+                          " recordings, e.g. one per driven actuator (required)")
+    idn.add_argument("--input", default=None, action="append",
+                     help="input channel name (required unless --data holds FRFs); several"
+                          " (repeated or comma-separated) identify a MIMO FIR (--method fir)"
+                          " from uncorrelated inputs, written as a MIMO PATH.json of taps"
+                          " (n_out, n_in, taps), see sysid.mimo")
     idn.add_argument("--output", default=None,
                      help="output channel, or several comma-separated for modal (common"
                           " poles) (required unless --data holds FRFs: default all of them)")
@@ -301,6 +305,10 @@ def _identify(args: argparse.Namespace) -> int:
     from sysid.plots import path_bode_png
 
     _check_out(args.out, ".json")
+    inputs = [c.strip() for item in (args.input or []) for c in item.split(",") if c.strip()]
+    if len(inputs) > 1 or (args.input and "," in args.data):
+        return _identify_mimo(args, inputs)
+    args.input = inputs[0] if inputs else None
     for option in ("plot", "diagram"):
         if getattr(args, option):
             _check_out(getattr(args, option), ".png", f"--{option}")
@@ -361,6 +369,30 @@ def _identify(args: argparse.Namespace) -> int:
     fits = ", ".join(f"{v['output']} {v['fit_percent']:.1f} %" for v in model.validation)
     print(f"identify {args.method}: {w.size} taps, held-out fit {fits or f'{fit:.1f} %'}{extra};"
           f" {verdict} -> {args.out}")
+    return 0
+
+
+def _identify_mimo(args: argparse.Namespace, inputs: list[str]) -> int:
+    from sysid.lab_files import read_measurement
+    from sysid.mimo import identify_mimo_path, save_mimo_path
+
+    if args.method != "fir":
+        raise InputError(f"--method {args.method}: several inputs (MIMO) need --method fir")
+    for option in ("plot", "diagram", "validation_data", "modes", "step", "band", "period_s",
+                   "segment_s"):
+        if getattr(args, option) is not None:
+            raise InputError(f"--{option.replace('_', '-')}: not used by the MIMO FIR")
+    if args.output is None:
+        raise InputError("--output is required for a recording")
+    outputs = _outputs(args.output)
+    files = [f.strip() for f in args.data.split(",") if f.strip()]
+    model = identify_mimo_path([read_measurement(f) for f in files], inputs, outputs,
+                               args.taps or 256)
+    save_mimo_path(args.out, model)
+    fits = ", ".join(f"{o} {f:.1f} %" for o, f in zip(outputs, model.fit_percent, strict=True))
+    print(f"identify mimo-fir: {len(outputs)} x {len(inputs)} paths of {model.taps.shape[2]}"
+          f" taps from {len(files)} recording(s), condition {model.condition_number:.3g},"
+          f" held-out fit {fits} -> {args.out}")
     return 0
 
 

@@ -138,6 +138,8 @@ def load_path(path: str | os.PathLike) -> PathModel:
     payload = read_json(path)
     if not isinstance(payload, dict):
         raise InputError(f"{name}: expected a JSON object")
+    if payload.get("kind") == "mimo-fir":
+        raise InputError(f"{name}: a MIMO PATH.json (read it with sysid.mimo.load_mimo_path)")
     for key in ("kind", "fs_hz", "input", "output", "taps"):
         if key not in payload:
             raise InputError(f"{name}: key {key!r} is missing")

@@ -153,7 +153,12 @@ def test_table_moves_each_base_channel_and_heave_as_the_single_channel_table():
                                                             FS_HZ, 5))
     pitch_table = plant.table["channels"]["base_pitch"]
     np.testing.assert_array_equal(moved[:, 1], table_motion(pitch_table, demand[:, 1], FS_HZ,
-                                                            5 + CHANNEL_SEED_STRIDE))
+                                                            5, 5 + CHANNEL_SEED_STRIDE))
+    # common wander: with the floors removed, the two channels' errors are proportional
+    no_floor = {k: dict(v, floor_rms_m_s2=0.0) for k, v in plant.table["channels"].items()}
+    err = [table_motion(no_floor[k], demand[:, j], FS_HZ, 5) - demand[:, j]
+           for j, k in enumerate(plant.base_names)]
+    assert np.corrcoef(err[0], err[1])[0, 1] > 0.99
     arm = 0.5   # bounce_pitch.toml [table_pitch]
     assert pitch_table["h2_per_m_s2"] == pytest.approx(heave_table["h2_per_m_s2"] * arm)
     assert pitch_table["floor_rms_m_s2"] == pytest.approx(heave_table["floor_rms_m_s2"] / arm)
@@ -223,5 +228,5 @@ def test_scenario_pitch_stays_with_both_actuators_alike_and_goes_with_two():
     for k in range(len(freqs)):
         alike_db = 20 * np.log10(np.abs(alike[k]) / np.abs(d[k]))
         two_db = 20 * np.log10(np.abs(two[k]) / np.abs(d[k]))
-        assert alike_db[0] < -20.0 and alike_db[1] > -3.0, (freqs[k], alike_db)
+        assert alike_db[0] < -20.0 and abs(alike_db[1]) < 3.0, (freqs[k], alike_db)
         assert np.all(two_db < -20.0), (freqs[k], two_db)

@@ -43,7 +43,7 @@ def test_bounce_pitch_base_has_the_pitch_tones_at_their_phase():
         c = 2 * np.mean(base * np.exp(-2j * np.pi * f * t)[:, None], axis=0)
         assert abs(c[0]) == pytest.approx(a_h, rel=1e-9)
         assert abs(c[1]) == pytest.approx(a_p, rel=1e-9)
-        assert np.degrees(np.angle(c[1] / c[0])) == pytest.approx(lead, abs=1e-6)
+        assert np.degrees(np.angle(c[1] / c[0])) % 360.0 == pytest.approx(lead % 360.0, abs=1e-6)
 
 
 def test_pitch_draws_nothing_from_the_seed():

@@ -87,6 +87,7 @@ class PanGeometry:
     sensor_front_x_m: float
     sensor_rear_x_m: float
     occupant_x_m: float
+    occupant_contact_half_length_m: float
     pitch_inertia_kg_m2: float
 
     def positions(self) -> list[float]:
@@ -119,7 +120,7 @@ def pan_geometry(pitch_cfg: dict, seat_mass_kg: float) -> PanGeometry:
     """The :class:`PanGeometry` of a parsed ``bounce_pitch.toml`` (checked)."""
     geo = pitch_cfg["geometry"]
     values = {}
-    for key in ("pan_length_m", *GEOMETRY_KEYS):
+    for key in ("pan_length_m", "occupant_contact_half_length_m", *GEOMETRY_KEYS):
         value = geo.get(key)
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(
                 value):
@@ -127,9 +128,11 @@ def pan_geometry(pitch_cfg: dict, seat_mass_kg: float) -> PanGeometry:
         values[key] = float(value)
     length = values["pan_length_m"]
     half = 0.5 * length
-    if length <= 0 or any(abs(values[k]) > half for k in GEOMETRY_KEYS):
-        raise InputError("bounce_pitch.toml [geometry]: positions must lie on the pan "
-                         f"(|x| <= {half:g} m)")
+    contact = values["occupant_contact_half_length_m"]
+    if length <= 0 or any(abs(values[k]) > half for k in GEOMETRY_KEYS) or not (
+            0 <= contact and abs(values["occupant_x_m"]) + contact <= half):
+        raise InputError("bounce_pitch.toml [geometry]: positions and the occupant's contact "
+                         f"must lie on the pan (|x| <= {half:g} m)")
     for front, rear in (("actuator_front_x_m", "actuator_rear_x_m"),
                         ("suspension_front_x_m", "suspension_rear_x_m"),
                         ("sensor_front_x_m", "sensor_rear_x_m")):
@@ -151,7 +154,8 @@ def bounce_pitch_linear_system(occupant_mass, damping, stiffness, seat_damping, 
     Inputs u = [base heave, base pitch, demand front, demand rear, non-linear force and moment
     on the pan]. With e(x) = [1, x]: M_q (q'' + [a_z, alpha]) = -(K_q q + C_q q') + e(x_o)
     (c_seat (r' - e(x_o) q') + k_seat (r - e(x_o) q)) + e(x_af) F_f + e(x_ar) F_r + [f, m],
-    M_q = diag(m_s, J), K_q = sum over the two units (k/2) e e^T (C_q alike); body rows:
+    M_q = diag(m_s, J), K_q = sum over the two units (k/2) e e^T plus the contact's
+    diag(0, a_c^2) sum(k_seat) (the seat coupling spread over x_o +- a_c; C_q alike); body rows:
     M r'' = c_seat e(x_o) q' + k_seat e(x_o) q - C r' - K r - M 1 (a_z + x_o alpha);
     F' = (demand - F) / tau. Spring and viscous damping are the whole suspension's at the pan.
     """
@@ -163,8 +167,9 @@ def bounce_pitch_linear_system(occupant_mass, damping, stiffness, seat_damping, 
     k_q = np.zeros((2, 2))
     for x in (geometry.suspension_front_x_m, geometry.suspension_rear_x_m):
         k_q += 0.5 * np.outer([1.0, x], [1.0, x])
-    c_q = viscous_n_s_per_m * k_q + seat_damping.sum() * np.outer(e_o, e_o)
-    k_q = spring_n_per_m * k_q + seat_stiffness.sum() * np.outer(e_o, e_o)
+    contact = np.outer(e_o, e_o) + np.diag([0.0, geometry.occupant_contact_half_length_m**2])
+    c_q = viscous_n_s_per_m * k_q + seat_damping.sum() * contact
+    k_q = spring_n_per_m * k_q + seat_stiffness.sum() * contact
     mq_inv = np.diag([1.0 / seat_mass_kg, 1.0 / geometry.pitch_inertia_kg_m2])
     a[0:2, 2:4] = np.eye(2)
     a[2:4, 0:2] = -mq_inv @ k_q

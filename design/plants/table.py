@@ -18,8 +18,10 @@ ideal twin, every other plant) gets its demand back unchanged.
 
 A multichannel plant (``rig-twin-pitch``: base in heave and pitch) keeps one such table per base
 channel, ``table = {"channels": {base name: table parameters}}``; :func:`actual_base_multichannel`
-moves each channel with its own parameters and its own generator (channel j: seed + j
-``CHANNEL_SEED_STRIDE``, so channel 0 moves as the single-channel table does for the same seed).
+moves each channel with its own parameters. The delay and amplitude wander are common to the
+channels (one table, one displacement loop and oil supply: the relative phase of heave and pitch
+is kept), the floor of channel j > 0 is drawn from its own generator (seed + j
+``CHANNEL_SEED_STRIDE``); channel 0 moves exactly as the single-channel table does.
 """
 
 from __future__ import annotations
@@ -55,8 +57,10 @@ def _ou(rng: np.random.Generator, n: int, rho: float, rms: float) -> np.ndarray:
     return scipy.signal.lfilter([1.0], [1.0, -rho], drive)
 
 
-def table_motion(table: dict, demand_m_s2: np.ndarray, fs_hz: float, seed: int) -> np.ndarray:
-    """The table's actual acceleration (m/s^2) for ``demand_m_s2`` (see module); seeded."""
+def table_motion(table: dict, demand_m_s2: np.ndarray, fs_hz: float, seed: int,
+                 floor_seed: int | None = None) -> np.ndarray:
+    """The table's actual acceleration (m/s^2) for ``demand_m_s2`` (see module); seeded. With
+    ``floor_seed`` the floor comes from that generator instead (the wander from ``seed``)."""
     d = np.asarray(demand_m_s2, dtype=float)
     n = d.size
     dt = 1.0 / fs_hz
@@ -64,6 +68,8 @@ def table_motion(table: dict, demand_m_s2: np.ndarray, fs_hz: float, seed: int) 
     rho = math.exp(-2.0 * math.pi * table["wander_corner_hz"] * dt)
     tau = _ou(rng, n, rho, table["delay_wander_rms_s"])
     amp = _ou(rng, n, rho, table["amplitude_wander_rms"])
+    if floor_seed is not None:
+        rng = np.random.default_rng(int(floor_seed) + TABLE_SEED_OFFSET)
     floor = _ou(rng, n, math.exp(-2.0 * math.pi * table["floor_corner_hz"] * dt),
                 table["floor_rms_m_s2"])
     rate = np.diff(d, prepend=0.0) / dt
@@ -97,5 +103,6 @@ def actual_base_multichannel(plant, demand: np.ndarray, seed: int) -> np.ndarray
         return d.copy()
     channels = plant.table["channels"]
     return np.column_stack([
-        table_motion(channels[name], d[:, j], plant.fs_hz, int(seed) + j * CHANNEL_SEED_STRIDE)
+        table_motion(channels[name], d[:, j], plant.fs_hz, int(seed),
+                     floor_seed=None if j == 0 else int(seed) + j * CHANNEL_SEED_STRIDE)
         for j, name in enumerate(plant.base_names)])
