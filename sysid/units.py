@@ -29,6 +29,7 @@ _SPELLINGS = {
     "mV": ("mv",),
     "Pa": ("pa",),
     "rad": ("rad",),
+    "rad/s^2": ("rad/s^2", "rad/s²", "rad/s2", "rad s^-2"),   # angular (pitch) acceleration
     "deg": ("deg", "°", "degree", "degrees"),
     "mm/N": ("mm/n",),
     "m/N": ("m/n",),

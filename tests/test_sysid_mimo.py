@@ -158,3 +158,19 @@ def test_multichannel_paths_of_the_pitch_plant_predict_a_fresh_record():
     for i in range(2):
         assert fit_percent(y[:, i], mimo_filter(s_taps, u)[:, i]) > 95.0     # measured 99.4
         assert fit_percent(yp[:, i], mimo_filter(p_taps, b)[:, i]) > 75.0   # measured 82
+
+
+def test_cli_identifies_the_pitch_plant_from_its_own_recording(tmp_path, capsys):
+    from design.plants import build_plant
+
+    plant = build_plant("rig-twin-pitch", realism="ideal")
+    rng = np.random.default_rng(6)
+    u = plant.identification_command_rms * rng.standard_normal((8000, 2))
+    path = plant.write_recording(tmp_path / "rec.csv", np.zeros((8000, 2)), u, seed=1)
+    out = tmp_path / "S.json"
+    assert main(["identify", "--data", str(path), "--input", "command_front,command_rear",
+                 "--output", "seat_pan_front,seat_pan_rear", "--method", "fir", "--taps",
+                 "128", "--out", str(out)]) == 0
+    model = load_mimo_path(out)
+    assert model.units["inputs"] == {"command_front": "N", "command_rear": "N"}
+    assert min(model.fit_percent) > 95.0

@@ -234,6 +234,19 @@ def _pitch_table(table: dict, arm_m: float) -> dict:
             "floor_rms_m_s2": table["floor_rms_m_s2"] / arm_m}
 
 
+def _head_parameters(cfg: dict, occ: Occupant, schedule, measurement_noise: bool,
+                     validated: bool, fs_hz: float) -> dict[int, float]:
+    """The rig twin's ``RP_*`` head slots (its own functions), forces per actuator."""
+    head = _scalar_parameters(cfg, occ, schedule, 0.0, measurement_noise, fs_hz)
+    if validated:
+        head.update(_realism_parameters(cfg, measurement_noise))
+    count = float(cfg["actuator"]["count"])
+    if count != len(COMMAND_NAMES):
+        raise InputError("rig_twin.toml [actuator]: rig-twin-pitch needs count = 2")
+    _per_actuator(head, count, validated)
+    return head
+
+
 def _per_actuator(head: dict[int, float], count: float, validated: bool) -> None:
     """The rig twin's force values (both actuators together) as one actuator's."""
     for key in (RP_FPEAK, RP_FCONT):
@@ -242,6 +255,20 @@ def _per_actuator(head: dict[int, float], count: float, validated: bool) -> None
         head[RP_GAIN] /= count
         head[RP_FB] /= count        # the dead zone of the summed force, split evenly
         head[RP_FNOISE] /= math.sqrt(count)   # independent noise in each drive
+
+
+def _validated_facts(cfg: dict, pitch_cfg: dict, head: dict[int, float]) -> tuple[dict, dict]:
+    """The validated twin's table (per base channel) and its facts for the description."""
+    val = cfg["validated"]
+    heave = table_parameters(val, cfg["calibration"]["table_delay_wander_rms_s"])
+    table = {"channels": {"base_heave": heave,
+                          "base_pitch": _pitch_table(heave,
+                                                     float(pitch_cfg["table_pitch"]["arm_m"]))}}
+    return table, {"online_noise_variance": xpc_variance_v2(cfg, "online_noise_variance"),
+                   "sensor_v_per_m_s2": sensor_volts_per_m_s2(cfg),
+                   "drive_gain_n_per_v": head[RP_GAIN],
+                   "xpc_per_command_unit": float(val["drive_gain_n_per_v"]),
+                   "calibrated": dict(cfg["calibration"])}
 
 
 def rig_twin_pitch(
@@ -275,32 +302,18 @@ def rig_twin_pitch(
     occ = _empty_seat() if empty else occ
     _check_seat_couplings(occ)
     schedule = _mass_schedule(occ, empty, occupant_mass_kg, None, cfg, fs_hz)
-    head = _scalar_parameters(cfg, occ, schedule, 0.0, measurement_noise, fs_hz)
     realism = str(cfg.get("realism", "validated")) if realism is None else realism
     if realism not in REALISMS:
         raise InputError(f"rig-twin-pitch: realism must be one of {', '.join(REALISMS)}, "
                          f"got {realism!r}")
     validated = realism == "validated"
-    if validated:
-        head.update(_realism_parameters(cfg, measurement_noise))
-    count = float(cfg["actuator"]["count"])
-    if count != len(COMMAND_NAMES):
-        raise InputError("rig_twin.toml [actuator]: rig-twin-pitch needs count = 2")
-    _per_actuator(head, count, validated)
+    head = _head_parameters(cfg, occ, schedule, measurement_noise, validated, fs_hz)
     geometry = pan_geometry(pitch_cfg, head[RP_MS])
     facts: dict = {"realism": realism, "geometry": geometry.__dict__.copy()}
     table = None
     if validated:
-        val = cfg["validated"]
-        heave = table_parameters(val, cfg["calibration"]["table_delay_wander_rms_s"])
-        table = {"channels": {"base_heave": heave,
-                              "base_pitch": _pitch_table(heave, float(
-                                  pitch_cfg["table_pitch"]["arm_m"]))}}
-        facts.update(online_noise_variance=xpc_variance_v2(cfg, "online_noise_variance"),
-                     sensor_v_per_m_s2=sensor_volts_per_m_s2(cfg),
-                     drive_gain_n_per_v=head[RP_GAIN],
-                     xpc_per_command_unit=float(val["drive_gain_n_per_v"]),
-                     calibrated=dict(cfg["calibration"]))
+        table, more = _validated_facts(cfg, pitch_cfg, head)
+        facts.update(more)
     n = occ.system.mass_kg.shape[0]
     misc = misc_offset(n)
     limit = head[RP_DAC_MAX] if validated else head[RP_FPEAK]
@@ -316,7 +329,7 @@ def rig_twin_pitch(
         initial_state=np.zeros(state_size(n)),
         identification_command_rms=(
             math.sqrt(xpc_variance_v2(cfg, "identification_noise_variance")) if validated
-            else IDENTIFICATION_COMMAND_RMS_N / count),
+            else IDENTIFICATION_COMMAND_RMS_N / len(COMMAND_NAMES)),
         identification_base_rms=1.0,
         sensor_noise_rms=head[RP_NOISE],
         online_noise_variance=facts.get("online_noise_variance"),
