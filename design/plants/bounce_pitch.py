@@ -297,6 +297,8 @@ def rig_twin_pitch(
     cfg = config or load_rig_parameters()
     pitch_cfg = pitch_config or load_pitch_parameters()
     fs_hz = float(cfg.get("fs_hz", FS_HZ))
+    if int(cfg["measurement"]["converter_delay_samples"]) != 1:
+        raise InputError("rig_twin.toml: converter_delay_samples must be 1 (one-sample delay)")
     occ = _resolve_occupant(occupant, occupant_parameters, cfg)
     empty = occ is None
     occ = _empty_seat() if empty else occ
