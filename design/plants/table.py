@@ -15,6 +15,13 @@ seat's reaction forces): it is computed before the seat's simulation, as a pure 
 demand and the run's seed, and it is what both the seat and the reference accelerometer on the
 table see (:func:`actual_base`). A plant without a ``table`` entry in its description (the
 ideal twin, every other plant) gets its demand back unchanged.
+
+A multichannel plant (``rig-twin-pitch``: base in heave and pitch) keeps one such table per base
+channel, ``table = {"channels": {base name: table parameters}}``; :func:`actual_base_multichannel`
+moves each channel with its own parameters. The delay and amplitude wander are common to the
+channels (one table, one displacement loop and oil supply: the relative phase of heave and pitch
+is kept), the floor of channel j > 0 is drawn from its own generator (seed + j
+``CHANNEL_SEED_STRIDE``); channel 0 moves exactly as the single-channel table does.
 """
 
 from __future__ import annotations
@@ -24,8 +31,11 @@ import math
 import numpy as np
 import scipy.signal
 
+from fitting.errors import InputError
+
 TABLE_SEED_OFFSET = 6271   # the table's generator: seed + this (independent of the plant's)
 MEAN_SQUARE_S = 1.0        # time constant of the running mean square (s)
+CHANNEL_SEED_STRIDE = 104729   # seed step between the base channels of a multichannel table
 
 
 def table_parameters(val: dict, tau_rms_s: float) -> dict:
@@ -47,8 +57,10 @@ def _ou(rng: np.random.Generator, n: int, rho: float, rms: float) -> np.ndarray:
     return scipy.signal.lfilter([1.0], [1.0, -rho], drive)
 
 
-def table_motion(table: dict, demand_m_s2: np.ndarray, fs_hz: float, seed: int) -> np.ndarray:
-    """The table's actual acceleration (m/s^2) for ``demand_m_s2`` (see module); seeded."""
+def table_motion(table: dict, demand_m_s2: np.ndarray, fs_hz: float, seed: int,
+                 floor_seed: int | None = None) -> np.ndarray:
+    """The table's actual acceleration (m/s^2) for ``demand_m_s2`` (see module); seeded. With
+    ``floor_seed`` the floor comes from that generator instead (the wander from ``seed``)."""
     d = np.asarray(demand_m_s2, dtype=float)
     n = d.size
     dt = 1.0 / fs_hz
@@ -56,6 +68,8 @@ def table_motion(table: dict, demand_m_s2: np.ndarray, fs_hz: float, seed: int) 
     rho = math.exp(-2.0 * math.pi * table["wander_corner_hz"] * dt)
     tau = _ou(rng, n, rho, table["delay_wander_rms_s"])
     amp = _ou(rng, n, rho, table["amplitude_wander_rms"])
+    if floor_seed is not None:
+        rng = np.random.default_rng(int(floor_seed) + TABLE_SEED_OFFSET)
     floor = _ou(rng, n, math.exp(-2.0 * math.pi * table["floor_corner_hz"] * dt),
                 table["floor_rms_m_s2"])
     rate = np.diff(d, prepend=0.0) / dt
@@ -71,4 +85,24 @@ def actual_base(plant, demand_m_s2: np.ndarray, seed: int) -> np.ndarray:
     the plant has a ``table``, else the demand itself."""
     if plant.table is None:
         return np.asarray(demand_m_s2, dtype=float)
+    if "channels" in plant.table:
+        raise InputError(f"plant {plant.name}: a multichannel base; use "
+                         "actual_base_multichannel")
     return table_motion(plant.table, demand_m_s2, plant.fs_hz, seed)
+
+
+def actual_base_multichannel(plant, demand: np.ndarray, seed: int) -> np.ndarray:
+    """What the table really does for the (n, len(plant.base_names)) ``demand`` (each channel
+    in its unit: m/s^2, rad/s^2): each channel through :func:`table_motion` with its own
+    parameters and generator when the plant has a ``table``, else the demand itself."""
+    d = np.asarray(demand, dtype=float)
+    if d.ndim != 2 or d.shape[1] != len(plant.base_names):
+        raise InputError(f"plant {plant.name}: base demand must be (n, {len(plant.base_names)})"
+                         f", got shape {d.shape}")
+    if plant.table is None:
+        return d.copy()
+    channels = plant.table["channels"]
+    return np.column_stack([
+        table_motion(channels[name], d[:, j], plant.fs_hz, int(seed),
+                     floor_seed=None if j == 0 else int(seed) + j * CHANNEL_SEED_STRIDE)
+        for j, name in enumerate(plant.base_names)])
