@@ -12,6 +12,9 @@ controller's code, :func:`design.plants.kernel.plant_step` on the plant's code),
 compilation serves every pair. A controller or plant whose kernel lives outside this package
 runs through :func:`_loop_generic`, which takes both kernels as arguments and is compiled once
 per process (numba cannot cache functions that take other compiled functions as arguments).
+:func:`run_closed_loop_probed` also stores chosen plant states at every sample (the actuator
+force and stroke velocity the drive power model needs): stores only, the loop's arithmetic is
+the same.
 """
 
 from __future__ import annotations
@@ -63,9 +66,10 @@ NO_COMMAND_PATH = np.zeros(4)
 @cached_kernel()
 def _loop_builtin(cstate, cparams, plant_code, pstate, pparams, base, frequency_hz_track,
                   reference, error_sensor_index, switch_on_index, n_sensors, record_lo,
-                  record_hi, record_every, path, path_state):
+                  record_hi, record_every, path, path_state, probe):
     n = base.size
     outputs = np.zeros((n, n_sensors))
+    probed = np.zeros((n, probe.size))
     commands = np.zeros(n)
     n_rec = (n + record_every - 1) // record_every if record_hi > record_lo else 0
     trace = np.zeros((n_rec, max(record_hi - record_lo, 0)))
@@ -73,6 +77,8 @@ def _loop_builtin(cstate, cparams, plant_code, pstate, pparams, base, frequency_
     for k in range(n):
         for c in range(n_sensors):
             outputs[k, c] = y[c]
+        for j in range(probe.size):
+            probed[k, j] = pstate[probe[j]]
         u = 0.0
         if k >= switch_on_index:
             u = controller_kernel(cstate, cparams, y[error_sensor_index], reference[k],
@@ -84,15 +90,16 @@ def _loop_builtin(cstate, cparams, plant_code, pstate, pparams, base, frequency_
         if path[0] != 0.0:
             u = _through_path(path, path_state, u)
         plant_step(plant_code, pstate, pparams, base[k], u, y)
-    return outputs, commands, trace
+    return outputs, commands, trace, probed
 
 
 @numba.njit
 def _loop_generic(ctrl_kernel, cstate, cparams, plant_kernel, pstate, pparams, base,
                   frequency_hz_track, reference, error_sensor_index, switch_on_index,
-                  n_sensors, record_lo, record_hi, record_every, path, path_state):
+                  n_sensors, record_lo, record_hi, record_every, path, path_state, probe):
     n = base.size
     outputs = np.zeros((n, n_sensors))
+    probed = np.zeros((n, probe.size))
     commands = np.zeros(n)
     n_rec = (n + record_every - 1) // record_every if record_hi > record_lo else 0
     trace = np.zeros((n_rec, max(record_hi - record_lo, 0)))
@@ -100,6 +107,8 @@ def _loop_generic(ctrl_kernel, cstate, cparams, plant_kernel, pstate, pparams, b
     for k in range(n):
         for c in range(n_sensors):
             outputs[k, c] = y[c]
+        for j in range(probe.size):
+            probed[k, j] = pstate[probe[j]]
         u = 0.0
         if k >= switch_on_index:
             u = ctrl_kernel(cstate, cparams, y[error_sensor_index], reference[k],
@@ -111,7 +120,7 @@ def _loop_generic(ctrl_kernel, cstate, cparams, plant_kernel, pstate, pparams, b
         if path[0] != 0.0:
             u = _through_path(path, path_state, u)
         plant_kernel(pstate, pparams, base[k], u, y)
-    return outputs, commands, trace
+    return outputs, commands, trace, probed
 
 
 def run_closed_loop(controller, plant, pstate, base, frequency_hz_track, reference,
@@ -125,14 +134,31 @@ def run_closed_loop(controller, plant, pstate, base, frequency_hz_track, referen
     (tap-weight trajectories). ``path``: a :func:`command_path` between the controller
     and the plant (default: none). Outputs are (n, sensors), commands (n,).
     """
+    return run_closed_loop_probed(controller, plant, pstate, base, frequency_hz_track,
+                                  reference, error_sensor_index, switch_on_index, (),
+                                  record, record_every, path)[:3]
+
+
+def run_closed_loop_probed(controller, plant, pstate, base, frequency_hz_track, reference,
+                           error_sensor_index, switch_on_index, probe, record=(0, 0),
+                           record_every: int = 10, path: np.ndarray = NO_COMMAND_PATH):
+    """:func:`run_closed_loop` that also stores plant states: (outputs, commands, trace,
+    probed), ``probed[k, j]`` = ``pstate[probe[j]]`` at sample k (the state the sensors of
+    row k are read from; e.g. the actuator force and stroke velocity of
+    ``Plant.actuator_states``). The loop computes exactly what :func:`run_closed_loop` does.
+    """
     base = np.ascontiguousarray(base, dtype=np.float64)
     freq = np.ascontiguousarray(frequency_hz_track, dtype=np.float64)
     ref = np.ascontiguousarray(reference, dtype=np.float64)
     if not (base.ndim == 1 and freq.shape == base.shape and ref.shape == base.shape):
         raise ValueError("base, frequency_hz_track and reference must be (n,) arrays")
+    probe = np.ascontiguousarray(probe, dtype=np.int64).reshape(-1)
+    if np.any(probe < 0) or np.any(probe >= pstate.size):
+        raise InputError(f"closed loop: probed state indices must lie in 0..{pstate.size - 1}")
     lo, hi = int(record[0]), int(record[1])
     tail = (int(error_sensor_index), int(switch_on_index), len(plant.sensor_names), lo, hi,
-            max(int(record_every), 1), np.ascontiguousarray(path, dtype=np.float64), np.zeros(4))
+            max(int(record_every), 1), np.ascontiguousarray(path, dtype=np.float64), np.zeros(4),
+            probe)
     if controller.kernel is controller_kernel and plant.code in BUILTIN_CODES:
         return _loop_builtin(controller.state, controller.params, plant.code, pstate,
                              plant.params, base, freq, ref, *tail)

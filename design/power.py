@@ -130,6 +130,21 @@ def idle_power_w(channels: int, params: DrivePower) -> float:
     return float(channels) * params.drive_quiescent_w
 
 
+def actuator_probe(actuator_states) -> np.ndarray:
+    """The state indices the closed loop stores for ``Plant.actuator_states``: force and
+    velocity index of each actuator in turn, [f_0, v_0, f_1, v_1, ...]."""
+    return np.array([i for force, velocity, _ in actuator_states for i in (force, velocity)],
+                    dtype=np.int64)
+
+
+def actuator_signals(actuator_states, probed) -> tuple[np.ndarray, np.ndarray]:
+    """(force (n, channels) in N, stroke velocity (n, channels) in m/s) of each actuator from
+    the closed loop's ``probed`` (n, 2 channels) columns of :func:`actuator_probe`."""
+    probed = np.asarray(probed, dtype=float)
+    share = np.array([s for _, _, s in actuator_states], dtype=float)
+    return probed[:, 0::2] * share, probed[:, 1::2]
+
+
 def power_summary(power_w: np.ndarray, fs_hz: float, window: np.ndarray,
                   run: slice) -> dict:
     """Mean and peak power over the samples ``window`` (index array) and energy over ``run``.

@@ -22,11 +22,12 @@ import numpy as np
 
 from design.benchmark.bound import BOUND_TAPS, bound_db
 from design.benchmark.identification import identify_paths
-from design.benchmark.record import build_record
-from design.closed_loop import NO_COMMAND_PATH, command_path, run_closed_loop
+from design.benchmark.record import build_record, power_results
+from design.closed_loop import NO_COMMAND_PATH, command_path, run_closed_loop_probed
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
 from design.plants import Plant, build_plant, resolve_plant
 from design.plants.table import actual_base
+from design.power import actuator_probe
 from design.scenarios import Scenario, base_signal, get_scenario, shipped_scenarios
 from fitting.errors import InputError
 
@@ -250,13 +251,15 @@ def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
     if secondary_error is not None:
         path = command_path(float(secondary_error[0]), float(secondary_error[1]),
                             scenario.segments[0].frequencies_hz[0], fs)
-    on, commands, trace = run_closed_loop(
+    on, commands, trace, probed = run_closed_loop_probed(
         ctrl, plant, pstate, base, exc.fundamental_hz, reference,
-        plant.sensor_index(scenario.error_sensor), switch_on, record=(lo, hi),
-        record_every=TRACE_EVERY, path=path)
+        plant.sensor_index(scenario.error_sensor), switch_on,
+        actuator_probe(plant.actuator_states), record=(lo, hi), record_every=TRACE_EVERY,
+        path=path)
     off = uncontrolled(scenario, seed)
     record = build_record(scenario, controller_name, seed, plant, exc, off, on, commands,
                           plant.counters(pstate), ctrl, switch_on)
+    record.update(power_results(scenario, plant, exc, probed, switch_on))
     record.update(optimum(scenario, seed))
     record["bound_taps"] = BOUND_TAPS
     if secondary_error is not None:

@@ -1,9 +1,17 @@
 """The plain record of one benchmark run: attenuation per sensor and target, settling, comfort
-metrics, command effort and saturation, watchdog events.
+metrics, command effort and saturation, watchdog events, electrical power.
 
 "before" values are the uncontrolled run, "after" the controlled one, both over the steady
 window at the end of each segment (the last ``evaluate_s`` seconds), so that time-varying
 scenarios (switching, mass change) compare like with like.
+
+Electrical power (:func:`power_results`, the drive model of :mod:`design.power` on the
+actuator forces and stroke velocities the closed loop stored): ``electrical_power_mean_w`` and
+``electrical_power_peak_w`` over the same steady windows (every segment's), and
+``electrical_energy_j`` from switch-on to the end of the run, all of the controlled run and
+summed over the actuators; ``electrical_power_idle_w`` is the drives' power at zero force.
+``power_model`` says what they come from; on a plant without a drive power model (an
+identified plant, ``thesis-sim``) they are None and ``power_model`` says so.
 """
 
 from __future__ import annotations
@@ -11,6 +19,9 @@ from __future__ import annotations
 import numpy as np
 
 from design import metrics
+from design.power import actuator_signals, electrical_power_w, idle_power_w, power_summary
+
+NO_POWER_MODEL = "none: the plant has no drive power model"
 
 
 def frequency_key(frequency_hz: float) -> str:
@@ -109,3 +120,30 @@ def build_record(scenario, controller_name: str, seed: int, plant, exc, off, on,
         "segments": segments,
         "command_unit": plant.command_unit,
     }
+
+
+def _steady_windows(scenario, plant, exc, switch_on) -> np.ndarray:
+    """Sample indices of every segment's steady window (as the attenuation's)."""
+    nwin = int(scenario.evaluate_s * plant.fs_hz)
+    parts = [np.arange(max(hi - nwin, lo, switch_on), hi) for lo, hi in exc.segment_bounds]
+    return np.concatenate(parts) if parts else np.zeros(0, dtype=int)
+
+
+def power_results(scenario, plant, exc, probed, switch_on: int) -> dict:
+    """The electrical power entries of a record (see the module docstring) from the closed
+    loop's ``probed`` actuator states (:func:`design.power.actuator_probe` columns)."""
+    if plant.drive_power is None or not plant.actuator_states:
+        return {"electrical_power_mean_w": None, "electrical_power_peak_w": None,
+                "electrical_energy_j": None, "electrical_power_idle_w": None,
+                "power_model": NO_POWER_MODEL}
+    force, velocity = actuator_signals(plant.actuator_states, probed)
+    power = electrical_power_w(force, velocity, plant.drive_power)
+    out = power_summary(power, plant.fs_hz, _steady_windows(scenario, plant, exc, switch_on),
+                        slice(switch_on, power.size))
+    out["electrical_power_idle_w"] = idle_power_w(force.shape[1], plant.drive_power)
+    regen = "with" if plant.drive_power.regeneration else "without"
+    out["power_model"] = (f"{plant.name} drives: {force.shape[1]} actuators, "
+                          f"K_f {plant.drive_power.force_constant_n_per_a:g} N/A, "
+                          f"R {plant.drive_power.winding_resistance_ohm:g} ohm, "
+                          f"{regen} regeneration (design/power.py)")
+    return out

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from design.power import DrivePower
 from fitting.errors import InputError
 from fitting.models import MechanicalSystem
 
@@ -78,6 +79,10 @@ class Plant:
         table does what it is asked.
     true_secondary_taps : the FIR (command -> error sensor) the plant really realises, when
         known (taps[k] multiplies the command k samples before the output).
+    actuator_states : per actuator, (state index of the force it is part of (N), state index
+        of its stroke velocity (m/s), its share of that force): what the closed loop stores
+        for the drive power model; () when the plant has no actuators in its state.
+    drive_power : the actuators' drive power model (:mod:`design.power`); None: none.
     description : JSON-able facts for records and reports.
     """
 
@@ -99,6 +104,8 @@ class Plant:
     online_noise_variance: float | None = None
     table: dict | None = None
     true_secondary_taps: np.ndarray | None = None
+    actuator_states: tuple[tuple[int, int, float], ...] = ()
+    drive_power: DrivePower | None = None
     description: dict = field(default_factory=dict)
 
     def new_state(self, seed: int = 0) -> np.ndarray:

@@ -52,6 +52,7 @@ from design.plants.rig_twin_kernel import (
     RP_TAUACT,
     RP_TAUTH,
     RP_TRAVEL,
+    RS_V,
     RX_RNG,
     RX_SAT,
     RX_STOP,
@@ -60,6 +61,7 @@ from design.plants.rig_twin_kernel import (
     rig_twin_kernel,
 )
 from design.plants.table import table_parameters
+from design.power import drive_power
 from fitting.errors import InputError
 from fitting.files import read_json
 from fitting.models import MechanicalSystem
@@ -378,6 +380,7 @@ def rig_twin(
                      calibrated=dict(cfg["calibration"]))
     n = occ.system.mass_kg.shape[0]
     misc = rig_misc_offset(n)
+    count = int(cfg["actuator"]["count"])
     return Plant(
         name="rig-twin",
         code=CODE,
@@ -397,6 +400,10 @@ def rig_twin(
         table=facts.get("table"),
         noise_state_index=misc + RX_RNG,
         counter_index={"saturated_samples": misc + RX_SAT, "end_stop_samples": misc + RX_STOP},
+        # both actuators take the same demand: each carries half the force state x[m - 1]
+        # and strokes with the pan relative to the base (x[RS_V])
+        actuator_states=((2 * n + 2, RS_V, 1.0 / count),) * count,
+        drive_power=drive_power(cfg["power"], "rig_twin.toml [power]"),
         description={
             "occupant": "empty" if empty else occ.name,
             "occupant_mass_kg": 0.0 if empty else schedule[0] * occ.total_mass_kg,
