@@ -65,3 +65,59 @@ def test_bad_arrays_are_refused(force, velocity, message):
 def test_bad_tables_are_refused(table, message):
     with pytest.raises(InputError, match=message):
         drive_power(table)
+
+
+def _short(name, **changes):
+    import dataclasses
+
+    from design.benchmark import with_realism
+    from design.scenarios import get_scenario
+
+    return dataclasses.replace(with_realism(get_scenario(name), "ideal"), **changes)
+
+
+def test_probed_loop_is_the_loop_and_probes_force_and_stroke_velocity():
+    import scipy.signal
+
+    from design import benchmark
+    from design.closed_loop import run_closed_loop, run_closed_loop_probed
+    from design.plants.rig_twin import rig_twin
+
+    sc = _short("rig-single-6hz-sp1", duration_s=4.0, switch_on_s=0.5, evaluate_s=1.0)
+    plant = rig_twin(realism="ideal")
+    ctrl = benchmark.design_for(sc, "fxlms", 0, 1.0)
+    n = 4000
+    t = np.arange(n) / plant.fs_hz
+    base = np.sin(2 * np.pi * 6.0 * t)
+    args = (base, np.full(n, np.nan), base, plant.sensor_index("seat_pan"), 500)
+    ctrl.reset()
+    on, cmd, _ = run_closed_loop(ctrl, plant, plant.new_state(0), *args)
+    ctrl.reset()
+    force_i, vel_i, _ = plant.actuator_states[0]
+    on2, cmd2, _, probed = run_closed_loop_probed(ctrl, plant, plant.new_state(0), *args,
+                                                  [force_i, vel_i, 0])
+    np.testing.assert_array_equal(on, on2)
+    np.testing.assert_array_equal(cmd, cmd2)
+    # the velocity integrates to the pan's stroke (trapezoid: states are sampled at k)
+    stroke = np.concatenate([[0.0], np.cumsum(0.5 * (probed[1:, 1] + probed[:-1, 1]))]) / 1e3
+    assert np.max(np.abs(stroke - probed[:, 2])) < 1e-3 * np.max(np.abs(probed[:, 2]))
+    # the force is the demand through the converter delay and the 150 Hz current-loop lag
+    pole = np.exp(-2 * np.pi * 150.0 / plant.fs_hz)
+    lagged = scipy.signal.lfilter([0.0, 0.0, 1.0 - pole], [1.0, -pole], cmd)
+    assert np.max(np.abs(lagged - probed[:, 0])) < 0.02 * np.max(np.abs(cmd))
+    assert [s for _, _, s in plant.actuator_states] == [0.5, 0.5]
+
+
+def test_records_carry_power_or_say_there_is_no_model():
+    from design import benchmark
+    from design.benchmark.record import NO_POWER_MODEL
+
+    rig = benchmark.run(_short("rig-single-6hz-sp1", duration_s=6.0, switch_on_s=1.0,
+                               evaluate_s=2.0), "fxlms", 0)
+    assert rig["electrical_power_idle_w"] == 10.0
+    assert rig["electrical_power_mean_w"] > rig["electrical_power_idle_w"]
+    assert rig["electrical_power_peak_w"] > rig["electrical_power_mean_w"]
+    assert 0.5 * rig["electrical_power_idle_w"] * 5.0 < rig["electrical_energy_j"]
+    sim = benchmark.run("sim-single-6hz", "fxlms", 0)
+    assert sim["power_model"] == NO_POWER_MODEL
+    assert sim["electrical_power_mean_w"] is None and sim["electrical_energy_j"] is None
