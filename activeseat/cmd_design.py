@@ -47,6 +47,7 @@ def _design(args: argparse.Namespace) -> int:
         "step_size": _step_size(args.step_size),
         "fundamental_hz": args.fundamental_hz,
         "time_constant_s": args.time_constant_s,
+        "effort_weight": args.effort_weight,
     }
     # only the options the user gave: a kind that has no such option says so by name
     options = {k: v for k, v in given.items() if v is not None}
@@ -94,6 +95,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="convergence time constant of the default step rule, s (fxlms, "
                    "fxlms-online, lqg; default 0.25): a longer one is a smaller step, closer "
                    "to the textbook 90 degree phase-error limit")
+    p.add_argument("--effort-weight", type=float,
+                   help="weight rho of command power in the cost E[e^2] + rho "
+                   "min|S_hat(f)|^2 E[u^2] (fxlms, fxlms-online: sets the leakage; lqg: the "
+                   "LQR's r; default: none for fxlms, 1e-3 for lqg)")
     p.add_argument("--command-limit", type=float, default=1116.0,
                    help="command limit in the unit of S's input (default 1116: one actuator's "
                    "peak force in N, thesis Table 5.1)")

@@ -113,8 +113,8 @@ BAD = [
     ("[factors]\noccupant_mass_kg = { range = [50.0, 90.0] }\n", "needs levels"),
     ("[factors]\nbody.k9 = [1.0]\n", "has no parameter 'k9'"),
     ("[factors]\nbody.k1 = [1.0]\n", "outside 5000-200000"),
-    ("[factors]\nlqg_rho = { values = [1.0], controllers = [\"fxlms\"] }\n",
-     "'fxlms' is not one of the sweep's controllers that take lqg_rho"),
+    ("[factors]\neffort_weight = { values = [1.0], controllers = [\"ffpi\"] }\n",
+     "'ffpi' is not one of the sweep's controllers that take effort_weight"),
     ("[factors]\ntone_hz = [6.0]\n[options]\ntone_hz = 5.0\n", "tone_hz given twice"),
 ]
 

@@ -15,14 +15,16 @@ cost does not grow with the S_hat length. With the error convention e = d + S u 
     w_m0 <- (1 - gamma_m) w_m0 - mu_m(n) x'_m0(n) e(n),  w_m1 likewise with x'_m1,
     u(n) = sum_m w_m0 x_m0(n) + w_m1 x_m1(n),
 
-with mu_m(n) = mu_m (absolute, thesis tables) or, normalised (the default rule of ``rules``),
-mu_m(n) = alpha_m / (max(|S_hat(f_m)|^2, |S0(f_m)|^2) + floor) with S0 the off-line S_hat of
-``params``. Off-line both are the same; on line the step never exceeds the off-line rule when
-the noisy estimate dips, and shrinks when closed-loop bias inflates |S_hat| near a tone (which
-would otherwise raise the loop gain until the notch loop goes unstable). Frequencies are fixed
-(``mode`` "fixed") or harmonics h_m of the measured fundamental passed as ``frequency_hz``
-(``mode`` "harmonics"; the last valid fundamental is held while NaN is passed). A
-sub-controller whose frequency is not in (0, fs/2) outputs nothing and does not adapt.
+with gamma_m the ``leakage`` (or set by the ``effort_weight``, a penalty on command power:
+:mod:`design.controllers.effort`), mu_m(n) = mu_m (absolute, thesis tables) or, normalised (the
+default rule of ``rules``), mu_m(n) = alpha_m / (max(|S_hat(f_m)|^2, |S0(f_m)|^2) + floor) with
+S0 the off-line S_hat of ``params``. Off-line both are the same; on line the step never exceeds
+the off-line rule when the noisy estimate dips, and shrinks when closed-loop bias inflates
+|S_hat| near a tone (which would otherwise raise the loop gain until the notch loop goes
+unstable). Frequencies are fixed (``mode`` "fixed") or harmonics h_m of the measured
+fundamental passed as ``frequency_hz`` (``mode`` "harmonics"; the last valid fundamental is
+held while NaN is passed). A sub-controller whose frequency is not in (0, fs/2) outputs nothing
+and does not adapt.
 
 Kind-specific ``params`` (after the 8-slot header, M sub-controllers, L S_hat taps)
     [8] M, [9] L, [10] mode (0 fixed, 1 harmonics), [11] normalised (0/1), [12] floor,
@@ -56,7 +58,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from design.controllers import rules
+from design.controllers import effort, rules
 from design.controllers.common import (
     P_FS,
     P_HEADER,
@@ -329,6 +331,9 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
 
 
 # ----------------------------------------------------------------------------- design
+DEFAULT_LEAKAGE = 1e-6
+
+
 def _design_frequencies(frequencies_hz, harmonics, fundamental_hz, taps, fs):
     """(design frequencies or None, the option they come from, number of sub-controllers)."""
     if (frequencies_hz is None) == (harmonics is None):
@@ -386,12 +391,16 @@ def design_narrowband(
     *,
     fundamental_hz=None,
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S,
-    leakage: float = 1e-6,
+    leakage: float = DEFAULT_LEAKAGE,
+    effort_weight: float | None = None,
 ) -> tuple[dict, dict]:
     """Return (coefficients, design notes) of a narrow-band FXLMS on ``secondary``'s taps.
 
     ``step_size``: None (the rule of ``rules``: normalised, alpha = 2 / (tau fs)), a number or
     one number per frequency (absolute mu, checked against eq. 7.21), or a thesis table name.
+    ``effort_weight``: None (the weights leak by ``leakage`` per sample) or rho >= 0, a
+    penalty on command power that sets the leakage (:mod:`design.controllers.effort`; needs
+    the design frequencies, and ``leakage`` left at its default).
     """
     fs = float(secondary.fs_hz)
     taps = np.asarray(secondary.taps, dtype=float)
@@ -402,12 +411,14 @@ def design_narrowband(
     peak2 = float(np.max(rules.secondary_gain(taps, fs, grid))) ** 2
     steps, normalised, rule = _step_sizes(step_size, design_f, m_count, taps, fs,
                                           time_constant_s, peak2)
+    leak, effort_notes = effort.narrowband_leakage(leakage, DEFAULT_LEAKAGE, effort_weight,
+                                                   steps, normalised, design_f, taps, fs)
     coefficients = {
         "mode": "fixed" if frequencies_hz is not None else "harmonics",
         "step_normalized": normalised,
         "step_sizes": steps,
         "normalization_floor": 1e-4 * peak2,
-        "leakage": np.full(m_count, float(leakage)),
+        "leakage": leak,
         "secondary_tap_count": int(taps.size),
         "secondary_taps": taps,
         "fundamental_hz": None if fundamental_hz is None else float(fundamental_hz),
@@ -416,7 +427,7 @@ def design_narrowband(
         coefficients["frequencies_hz"] = design_f
     else:
         coefficients["harmonics"] = np.atleast_1d(np.asarray(harmonics, dtype=float))
-    notes = {"step_rule": rule}
+    notes = {"step_rule": rule, **effort_notes}
     if design_f is not None:
         gain = rules.secondary_gain(taps, fs, design_f)
         notes["design_frequencies_hz"] = design_f
@@ -439,7 +450,10 @@ class NarrowbandOptions(DesignOptions):
     step_size : None (the rule of :mod:`rules`), a number or one per target (absolute mu,
         checked against eq. 7.21), or a thesis table name (``rules.thesis_step_sizes()``).
     time_constant_s : convergence time constant of the default rule (s).
-    leakage : weight leakage per sample.
+    leakage : weight leakage per sample (when ``effort_weight`` is None).
+    effort_weight : None, or the weight rho (dimensionless, >= 0) of command power in the
+        cost E[e^2] + rho min|S_hat(f_k)|^2 E[u^2]; it sets the leakage (the same weight as
+        :class:`design.controllers.lqg.LqgOptions`'s).
     """
 
     frequencies_hz: tuple[float, ...] | None = None
@@ -447,14 +461,16 @@ class NarrowbandOptions(DesignOptions):
     fundamental_hz: float | None = None
     step_size: float | tuple[float, ...] | str | None = None
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S
-    leakage: float = 1e-6
+    leakage: float = DEFAULT_LEAKAGE
+    effort_weight: float | None = None
 
 
 def design(secondary, primary, options: NarrowbandOptions) -> tuple[dict, dict]:
     """Registry entry: :func:`design_narrowband` with ``options``."""
     return design_narrowband(secondary, options.frequencies_hz, options.harmonics,
                              options.step_size, fundamental_hz=options.fundamental_hz,
-                             time_constant_s=options.time_constant_s, leakage=options.leakage)
+                             time_constant_s=options.time_constant_s, leakage=options.leakage,
+                             effort_weight=options.effort_weight)
 
 
 def benchmark_options(options_type, scenario, plant, base_rms_m_s2: float):

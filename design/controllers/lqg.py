@@ -19,8 +19,10 @@ noise-free. Broadband: process noise = reference power through the primary model
 noise 1 % of the disturbance power.
 
 LQR (cost sum e^2 + r u^2, so Q = C^T C on the error). Rule: r = rho min_k |S_hat(f_k)|^2 with
-rho = 1e-3 (broadband: the mean of |S_hat|^2 over 0.5-25 Hz), which keeps the cost scale-free
-and limits the steady-state residual of each tone to about rho / (1 + rho). The oscillators are
+rho the ``effort_weight`` (default 1e-3; broadband: the mean of |S_hat|^2 over 0.5-25 Hz),
+which keeps the cost scale-free and limits the steady-state residual of each tone to about
+rho / (1 + rho): the same penalty on command power as the narrow-band FXLMS's
+(:mod:`design.controllers.effort`). The oscillators are
 uncontrollable, so the LQR Riccati equation is solved on the model with the oscillators damped
 to radius 1 - 1e-4 per sample (a 10 s time constant at 1 kHz), which makes it stabilisable.
 
@@ -61,7 +63,7 @@ ST_XP = 2
 ERA_MAX_ORDER = 16
 ERA_ENERGY = 0.9999
 LQR_DAMPING = 1.0 - 1e-4
-DEFAULT_RHO = 1e-3
+DEFAULT_EFFORT_WEIGHT = 1e-3
 STABILITY_MARGIN = 1.0 - 1e-9
 
 
@@ -244,13 +246,13 @@ def design_lqg(
     frequencies_hz=None,
     *,
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S,
-    rho: float = DEFAULT_RHO,
+    effort_weight: float = DEFAULT_EFFORT_WEIGHT,
     reference_rms: float = 1.0,
 ) -> tuple[dict, dict]:
     """Return (coefficients, notes) of the LQG baseline (rules in the module docstring)."""
     fs = float(secondary.fs_hz)
     taps = np.asarray(secondary.taps, dtype=float)
-    rho = finite_number(rho, "rho", positive=True)
+    rho = finite_number(effort_weight, "effort_weight", positive=True)
     a_s, b_s, c_s = era_realisation(taps)
     n_p = a_s.shape[0]
     if frequencies_hz is not None:
@@ -300,8 +302,9 @@ def design_lqg(
     fit = impulse_of(a_s, b_s, c_s, taps.size)
     err = float(np.linalg.norm(fit[1:] - taps[1:]) / np.linalg.norm(taps[1:]))
     notes = {"plant_order": n_p, "era_relative_error": err, "closed_loop_radius": radius,
-             "rule": f"r = rho min|S(f_k)|^2, rho = {rho:g}; q = (1/(tau fs))^2, tau = "
-                     f"{time_constant_s:g} s"}
+             "effort_weight": rho,
+             "rule": f"r = rho min|S(f_k)|^2, rho = effort_weight = {rho:g}; "
+                     f"q = (1/(tau fs))^2, tau = {time_constant_s:g} s"}
     return coefficients, notes
 
 
@@ -314,20 +317,22 @@ class LqgOptions(DesignOptions):
     ----------
     frequencies_hz : tones of the disturbance model (None: a broadband model from P).
     time_constant_s : sets the oscillators' process noise, q = (1 / (tau fs))^2 (s).
-    rho : control weight, r = rho min|S(f_k)|^2.
+    effort_weight : rho > 0, the weight of command power: r = rho min|S(f_k)|^2
+        (:mod:`design.controllers.effort`).
     reference_rms : base r.m.s. (m/s^2) of the broadband disturbance model.
     """
 
     frequencies_hz: tuple[float, ...] | None = None
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S
-    rho: float = DEFAULT_RHO
+    effort_weight: float = DEFAULT_EFFORT_WEIGHT
     reference_rms: float = 1.0
 
 
 def design(secondary, primary, options: LqgOptions) -> tuple[dict, dict]:
     """Registry entry: :func:`design_lqg` with ``options``."""
     return design_lqg(secondary, primary, options.frequencies_hz,
-                      time_constant_s=options.time_constant_s, rho=options.rho,
+                      time_constant_s=options.time_constant_s,
+                      effort_weight=options.effort_weight,
                       reference_rms=options.reference_rms)
 
 

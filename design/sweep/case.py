@@ -11,7 +11,8 @@ A resolved case has ``plant``, ``scenario``, ``controller`` and ``seed`` (int), 
 inputs: ``occupant_mass_kg`` (kg), ``body.<parameter>`` (SI, parameters of the rig's occupant
 model over the shipped fit), ``subject`` (a label, not used here), ``tone_hz`` (Hz: the tone
 of every segment of a one-tone scenario), ``step_size`` (absolute), ``time_constant_s`` (s),
-``lqg_rho``, ``s_gain_error_db`` (dB) and ``s_phase_error_deg`` (deg): the true secondary path
+``effort_weight`` (the weight of command power, :mod:`design.controllers.effort`),
+``s_gain_error_db`` (dB) and ``s_phase_error_deg`` (deg): the true secondary path
 differs from the designed one by that gain and phase at the first target
 (:func:`design.closed_loop.command_path`).
 """
@@ -27,7 +28,7 @@ from design.scenarios import base_signal
 
 #: Sweep inputs that are design options, and the option field of the controller kind they set.
 DESIGN_INPUTS = {"step_size": "step_size", "time_constant_s": "time_constant_s",
-                 "lqg_rho": "rho"}
+                 "effort_weight": "effort_weight"}
 DRIFT_INPUTS = ("s_gain_error_db", "s_phase_error_deg")
 #: Record entries that are not metrics (the case has them) or not scalars.
 NOT_METRICS = ("scenario", "controller", "seed", "segments", "command_unit", "wall_s",

@@ -20,9 +20,9 @@ spaced levels; without: continuous, random and Latin-hypercube designs only), a 
 ``distribution`` ("uniform" low/high, "normal" mean/std, "lognormal" median/sigma, each
 optionally truncated to ``bounds``; with ``levels``: that many seeded draws) or, for
 ``subject``, a ``csv`` of parameter sets. ``controllers`` restricts a factor to some of the
-sweep's controllers; a design factor (``step_size``, ``time_constant_s``, ``lqg_rho``) applies
-by default to the controllers that take it. Every value is checked against the factor's limits
-here, so that a sweep never starts on input it would refuse case by case.
+sweep's controllers; a design factor (``step_size``, ``time_constant_s``, ``effort_weight``)
+applies by default to the controllers that take it. Every value is checked against the
+factor's limits here, so that a sweep never starts on input it would refuse case by case.
 """
 
 from __future__ import annotations
@@ -99,10 +99,10 @@ FACTORS: dict[str, Limits] = {
     "tone_hz": Limits("Hz", 0.5, 80.0),
     "step_size": Limits("(absolute step)", 0.0, None, lower_open=True),
     "time_constant_s": Limits("s", 0.0, None, lower_open=True),
-    "lqg_rho": Limits("(1)", 0.0, None, lower_open=True),
+    "effort_weight": Limits("(1)", 0.0, None),
     "seed": Limits("(1)", 0.0, None, integer=True),
 }
-DESIGN_FACTORS = ("step_size", "time_constant_s", "lqg_rho")
+DESIGN_FACTORS = ("step_size", "time_constant_s", "effort_weight")
 
 
 @dataclass(frozen=True)
