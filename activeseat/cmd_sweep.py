@@ -1,4 +1,5 @@
-"""Sub-commands ``sweep`` (SWEEP.toml -> DIR/results/, summary, plots) and ``sweep-plot``."""
+"""Sub-commands ``sweep`` (SWEEP.toml -> DIR/results/, summary, plots), ``sweep-plot`` and
+``pareto`` (attenuation against electrical power of an effort-weight sweep)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from design.sweep.engine import EngineOptions, run_sweep
+from design.sweep.pareto import pareto_report
 from design.sweep.spec import load_sweep
 from design.sweep.summary import HEADLINE, format_summary, load_results, map_plot, sweep_report
 from fitting.errors import InputError
@@ -64,6 +66,25 @@ def _sweep_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _pareto(args: argparse.Namespace) -> int:
+    if not 0.0 < args.fraction <= 1.0:
+        raise InputError(f"--fraction: must be in (0, 1], got {args.fraction}")
+    report = pareto_report(args.dir, Path(args.dir) / "plots", args.fraction)
+    shown = report.points.copy()
+    print(shown.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    for share in report.shares:
+        where = "power above idle" if share.power.startswith("control") else "total power"
+        head = (f"{share.controller}: at {share.fraction:g} x the {where} of the "
+                f"unweighted design (weight {share.unweighted_weight:g}, "
+                f"{share.unweighted_power_w:.3g} W, {share.unweighted_value:.1f} dB)")
+        if share.value is None:
+            print(f"{head}: not reached ({share.reason})")
+        else:
+            print(f"{head}: {share.value:.1f} dB, {100 * share.share:.0f} % of its attenuation")
+    print("plots: " + ", ".join(str(p) for p in report.plots))
+    return 0
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``sweep`` and ``sweep-plot`` to the ``activeseat`` parser."""
     p = subparsers.add_parser("sweep", help="run a sweep of closed-loop cases on Dask")
@@ -84,3 +105,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "the error sensor, worst tone, dB)")
     q.add_argument("--out", help="PNG to write (default DIR/plots/map_X_Y.png)")
     q.set_defaults(handler=_sweep_plot)
+    r = subparsers.add_parser("pareto", help="Pareto fronts of attenuation against electrical "
+                              "power of an effort-weight sweep folder")
+    r.add_argument("dir", help="sweep folder of an effort_weight sweep (e.g. of "
+                   "datasets/sweeps/effort-pareto.toml)")
+    r.add_argument("--fraction", type=float, default=0.5, help="read each front at this "
+                   "fraction of the unweighted design's power (default 0.5)")
+    r.set_defaults(handler=_pareto)

@@ -9,7 +9,8 @@
    ``Runtime.load`` and run in closed loop against the rig twin;
 4. benchmark: the scenario suite for those four and fxlms-broadband (BENCH.json, key plots);
 5. the section 7.6 reproduction (on-line identification);
-6. the shipped sweep (occupant mass 40-120 kg x fxlms, lqg) on the embedded Dask cluster;
+6. the shipped sweep (occupant mass 40-120 kg x fxlms, lqg) on the embedded Dask cluster, and
+   the effort-weight sweep with its Pareto fronts of attenuation against electrical power;
 7. ``report.html``: every number in it comes from this run.
 """
 
@@ -267,6 +268,33 @@ def run_sweep_stage(out_dir: str | Path, quick: bool = False) -> dict:
             "wall_s": round(time.perf_counter() - t0, 2)}
 
 
+PARETO_SWEEP = "sweeps/effort-pareto.toml"
+
+
+def run_pareto_stage(out_dir: str | Path, quick: bool = False) -> dict:
+    """The effort-weight sweep (fxlms, lqg on the validated twin at 6 Hz, Dask) and its Pareto
+    fronts of attenuation against electrical power (about 25 s; ``quick``: not run)."""
+    if quick:
+        return {"run": False, "reason": "not run with --quick (it starts a Dask cluster)"}
+    from design.sweep.engine import EngineOptions, run_sweep
+    from design.sweep.pareto import pareto_report
+    from design.sweep.spec import load_sweep
+    from fitting.shipped import dataset_path
+
+    t0 = time.perf_counter()
+    out = Path(out_dir) / "pareto"
+    spec = dataset_path(PARETO_SWEEP)
+    outcome = run_sweep(load_sweep(spec), out, EngineOptions(resume=out.exists(),
+                                                            progress=False))
+    report = pareto_report(out, out / "plots")
+    return {"run": True, "spec": str(spec), "results": str(out / "results"),
+            "cases": outcome.cases, "failed": outcome.failed,
+            "points": report.points.to_dict(orient="records"),
+            "shares": report.share_table().to_dict(orient="records"),
+            "plots": [str(p) for p in report.plots],
+            "wall_s": round(time.perf_counter() - t0, 2)}
+
+
 def run_reproduction_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
     """Section 7.6: off-line and on-line identification of the thesis's S(s), LMS vs FBLMS."""
     t0 = time.perf_counter()
@@ -304,6 +332,7 @@ def run_all(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
         ("benchmark", lambda: run_benchmark_stage(out_dir, quick=quick, seed=seed)),
         ("reproduction", lambda: run_reproduction_stage(out_dir, quick=quick, seed=seed)),
         ("sweep", lambda: run_sweep_stage(out_dir, quick=quick)),
+        ("pareto", lambda: run_pareto_stage(out_dir, quick=quick)),
         ("validation", lambda: run_validation_stage(out_dir, quick=quick)),
     ]
     results: dict = {}
@@ -332,6 +361,7 @@ def _summary(results: dict) -> dict:
         "benchmark": {k: v for k, v in results["benchmark"].items() if k != "table"},
         "reproduction": results["reproduction"],
         "sweep": results["sweep"],
+        "pareto": results["pareto"],
         "validation": results["validation"],
         "report": results["report"],
     }

@@ -254,6 +254,35 @@ def _sweep_section(sweep: dict) -> Section:
     return section
 
 
+def _pareto_section(pareto: dict) -> Section:
+    section = Section("Attenuation against electrical power (effort weight, Dask)")
+    if not pareto.get("run"):
+        section.paragraphs.append(f"The effort-weight sweep was {pareto.get('reason', 'not run')}.")
+        return section
+    points = pd.DataFrame(pareto["points"])
+    dominated = [c for c in points.columns if c.startswith("dominated.")]
+    count = int(points[dominated].to_numpy().sum())
+    section.paragraphs.append(
+        f"{pareto['cases']} closed-loop cases of {pareto['spec']} ({pareto['failed']} failed): "
+        "each controller designed with effort weights rho from 1e-4 (the unweighted design) to "
+        "5 (cost E[e^2] + rho min|S_hat|^2 E[u^2]), electrical power from the drive model of "
+        "design/power.py over the steady window. "
+        f"{'No point is' if count == 0 else f'{count} point(s) are'} dominated by another of "
+        "the same controller.")
+    for share in pareto["shares"]:
+        where = "power above idle" if share["power"].startswith("control") else "total power"
+        head = (f"{share['controller']} at {share['fraction']:g} x the {where} of the "
+                f"unweighted design ({share['unweighted_power_w']:.3g} W, "
+                f"{share['unweighted_value']:.1f} dB)")
+        section.paragraphs.append(
+            f"{head}: not reached ({share['reason']})." if share["share"] is None or
+            pd.isna(share["share"]) else
+            f"{head}: {share['value']:.1f} dB, {100 * share['share']:.0f} % of its attenuation.")
+    section.tables.append(("Cases and Pareto dominance", points))
+    section.figures.extend((Path(p).stem, _read_png(p)) for p in pareto["plots"])
+    return section
+
+
 def _fmt_db(value) -> str:
     return "-" if value is None else f"{value:.1f} dB"
 
@@ -397,5 +426,6 @@ def report_sections(results: dict) -> list[Section]:
         _benchmark_section(results["benchmark"]),
         _reproduction_section(results["reproduction"]),
         _sweep_section(results["sweep"]),
+        _pareto_section(results["pareto"]),
         _validation_section(results["validation"]),
     ]
