@@ -20,16 +20,16 @@ def _secondary():
     return PathModel(kind="fir", fs_hz=FS, input="u", output="e", taps=taps)
 
 
-def test_leakage_is_half_the_step_times_the_command_power_weight():
+@pytest.mark.parametrize("kind", ["fxlms", "fxlms-online"])
+def test_leakage_is_half_the_step_times_the_command_power_weight(kind):
     s = _secondary()
-    ctrl = design_controller("fxlms", s, None, NarrowbandOptions(frequencies_hz=(6.0, 12.0),
-                                                                 effort_weight=0.5))
+    ctrl = design_controller(kind, s, None, frequencies_hz=(6.0, 12.0), effort_weight=0.5)
     gains = secondary_gain(s.taps, FS, np.array([6.0, 12.0]))
     beta = 0.5 * np.min(gains) ** 2
     mu = np.asarray(ctrl.config["coefficients"]["step_sizes"]) / gains**2   # normalised rule
     np.testing.assert_allclose(ctrl.config["coefficients"]["leakage"], 0.5 * mu * beta)
     assert ctrl.config["design"]["command_power_weight"] == pytest.approx(beta)
-    plain = design_controller("fxlms", s, None, NarrowbandOptions(frequencies_hz=(6.0,)))
+    plain = design_controller(kind, s, None, frequencies_hz=(6.0,))
     assert plain.config["coefficients"]["leakage"] == [1e-6]
 
 
