@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from design.power import DrivePower
 from fitting.errors import InputError
 from fitting.models import MechanicalSystem
 
@@ -85,6 +86,10 @@ class Plant:
         table does what it is asked.
     true_secondary_taps : the FIR (command -> error sensor) the plant really realises, when
         known (taps[k] multiplies the command k samples before the output).
+    actuator_states : per actuator, (state index of the force it is part of (N), state index
+        of its stroke velocity (m/s), its share of that force): what the closed loop stores
+        for the drive power model; () when the plant has no actuators in its state.
+    drive_power : the actuators' drive power model (:mod:`design.power`); None: none.
     description : JSON-able facts for records and reports.
     command_names : the command channels, in the kernel's order (one: a single-channel plant).
     base_names : the base-motion channels, in the kernel's order (one: a single-channel plant).
@@ -109,6 +114,8 @@ class Plant:
     online_time_constant_s: float | None = None
     table: dict | None = None
     true_secondary_taps: np.ndarray | None = None
+    actuator_states: tuple[tuple[int, int, float], ...] = ()
+    drive_power: DrivePower | None = None
     description: dict = field(default_factory=dict)
     command_names: tuple[str, ...] = ("command",)
     base_names: tuple[str, ...] = ("base_accel",)
