@@ -1,10 +1,7 @@
 """Benchmark metrics: tone attenuation, ISO 2631-1 Wk weighting, r.m.s. and VDV, settling time.
 
-Wk (ISO 2631-1 / ISO 8041-1 Table 3): H = Hh Hl Ht Hs with f1 0.4, f2 100 Hz (band limits,
-Q 1/sqrt 2), f3 = f4 12.5 Hz, Q4 0.63 (acceleration-velocity transition), f5 2.37 Hz, Q5 0.91,
-f6 3.35 Hz, Q6 0.91 (upward step), K = 1. The digital filter is the bilinear transform of each
-section with its corner frequencies pre-warped (w -> 2 fs tan(w / (2 fs))), so every corner is
-exact; at 1 kHz the digital magnitude is within 2 % of the analog one up to 80 Hz (tested).
+Wk (ISO 2631-1 Annex A): the digital weighting of :mod:`sysid.comfort` (bilinear, pre-warped
+corners; within 1.4 % of the analog magnitude over 0.5-80 Hz at 1 kHz, tested there).
 
 Attenuation at a tone: the amplitude of a least-squares sine/cosine fit at the exact target
 frequency over a steady window, uncontrolled against controlled: 20 log10(A_off / A_on).
@@ -19,7 +16,6 @@ floor counts as the floor, as it does in the thesis's spectra.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -27,63 +23,13 @@ import scipy.ndimage
 import scipy.signal
 
 from fitting.errors import InputError
-
-WK_CORNERS_HZ = {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "q4": 0.63,
-                 "f5": 2.37, "q5": 0.91, "f6": 3.35, "q6": 0.91}
-
-
-def _wk_sections(w: dict[str, float]) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Wk as four analog sections (num, den) in s (rad/s), corner values in rad/s."""
-    w1, w2, w3, w4, w5, w6 = (w[k] for k in ("w1", "w2", "w3", "w4", "w5", "w6"))
-    q4, q5, q6 = WK_CORNERS_HZ["q4"], WK_CORNERS_HZ["q5"], WK_CORNERS_HZ["q6"]
-    high = (np.array([1.0, 0.0, 0.0]), np.array([1.0, math.sqrt(2) * w1, w1**2]))
-    low = (np.array([w2**2]), np.array([1.0, math.sqrt(2) * w2, w2**2]))
-    transition = (np.array([w4**2 / w3, w4**2]), np.array([1.0, w4 / q4, w4**2]))
-    # (1 + s/(Q5 w5) + (s/w5)^2) / (1 + s/(Q6 w6) + (s/w6)^2) * (w5/w6)^2
-    step = (np.array([1.0, w5 / q5, w5**2]), np.array([1.0, w6 / q6, w6**2]))
-    return [high, low, transition, step]
-
-
-def _corners_rad(fs_hz: float | None) -> dict[str, float]:
-    out = {}
-    for key in ("f1", "f2", "f3", "f4", "f5", "f6"):
-        w = 2 * math.pi * WK_CORNERS_HZ[key]
-        if fs_hz is not None:
-            w = 2 * fs_hz * math.tan(w / (2 * fs_hz))
-        out["w" + key[1]] = w
-    return out
-
-
-def wk_analog_response(frequency_hz) -> np.ndarray:
-    """Complex analog Wk response at ``frequency_hz``."""
-    s = 2j * np.pi * np.asarray(frequency_hz, dtype=float)
-    h = np.ones_like(s)
-    for num, den in _wk_sections(_corners_rad(None)):
-        h = h * np.polyval(num, s) / np.polyval(den, s)
-    return h
-
-
-def wk_sos(fs_hz: float) -> np.ndarray:
-    """Digital Wk filter as second-order sections (bilinear with pre-warped corners)."""
-    return _wk_sos(float(fs_hz)).copy()
-
-
-@functools.lru_cache(maxsize=8)
-def _wk_sos(fs_hz: float) -> np.ndarray:
-    if not (math.isfinite(fs_hz) and fs_hz > 2 * WK_CORNERS_HZ["f2"]):
-        raise InputError(f"Wk filter: sampling rate must exceed 200 Hz, got {fs_hz}")
-    sos = []
-    for num, den in _wk_sections(_corners_rad(fs_hz)):
-        b, a = scipy.signal.bilinear(num, den, fs=fs_hz)
-        b = np.concatenate([b, np.zeros(3 - b.size)])
-        a = np.concatenate([a, np.zeros(3 - a.size)])
-        sos.append(np.concatenate([b / a[0], a / a[0]]))
-    return np.array(sos)
+from sysid import comfort
 
 
 def wk_filter(acceleration_m_s2, fs_hz: float) -> np.ndarray:
-    """Wk-weighted acceleration a_w (m/s^2)."""
-    return scipy.signal.sosfilt(wk_sos(fs_hz), np.asarray(acceleration_m_s2, dtype=float))
+    """Wk-weighted acceleration a_w (m/s^2): :mod:`sysid.comfort`'s digital Wk."""
+    return scipy.signal.sosfilt(comfort.sos("Wk", fs_hz),
+                                np.asarray(acceleration_m_s2, dtype=float))
 
 
 def rms(x) -> float:

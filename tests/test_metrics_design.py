@@ -1,23 +1,15 @@
-"""Benchmark metrics: ISO 2631-1 Wk check values, VDV of a sine, tone attenuation."""
+"""Benchmark metrics: the Wk filter, VDV of a sine, tone attenuation."""
 
 import numpy as np
 import pytest
-import scipy.signal
 
 from design import metrics
-
-CHECK = [(1.0, 0.4825), (6.31, 1.054), (12.59, 0.8989), (79.4, 0.1339)]
-
-
-@pytest.mark.parametrize(("f", "value"), CHECK)
-def test_wk_analog_check_values(f, value):
-    assert abs(metrics.wk_analog_response(f)) == pytest.approx(value, rel=1e-3)
+from sysid import comfort
 
 
-@pytest.mark.parametrize(("f", "value"), CHECK)
-def test_wk_digital_within_two_percent(f, value):
-    _, h = scipy.signal.sosfreqz(metrics.wk_sos(1000.0), worN=[f], fs=1000.0)
-    assert abs(h[0]) == pytest.approx(value, rel=0.02)
+def test_wk_filter_is_the_comfort_modules_wk():
+    x = np.random.default_rng(1).standard_normal(3000)
+    np.testing.assert_array_equal(metrics.wk_filter(x, 1000.0), comfort.weight(x, 1000.0, "Wk"))
 
 
 def test_vdv_of_sine():
