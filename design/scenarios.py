@@ -14,6 +14,9 @@ A scenario is a TOML file (``SCENARIO.toml``); the shipped suite is ``datasets/s
   ``fundamental_channel`` of the recording in Hz);
 - ``[[disturbances]]`` added to the base and not targets (``frequency_hz``, ``amplitude_g`` or
   ``amplitude_m_s2``);
+- a road instead of tones: ``[road]`` with ``class`` (ISO 8608, A-H) and ``speed_m_s``, and
+  ``targets_hz``: the base is the cab-floor acceleration of :mod:`design.road` (its quarter-car
+  truck on a profile of that class at that speed, seeded), a random base like ``broadband``;
 - ``error_sensor`` (default ``error``), ``switch_on_s``, ``duration_s``, ``evaluate_s`` (the
   steady window at the end of each segment), ``secondary_taps`` (FIR length of the benchmark's
   identification).
@@ -43,7 +46,7 @@ from fitting.units import GRAVITY_M_S2
 TOP_KEYS = {"description", "plant", "plant_options", "segments", "error_sensor", "switch_on_s",
             "duration_s", "evaluate_s", "secondary_taps", "peak_g", "peak_m_s2", "harmonics",
             "fundamental_hz", "fundamental_channel", "targets_hz", "broadband", "base",
-            "disturbances"}
+            "disturbances", "road"}
 
 
 @dataclass(frozen=True)
@@ -76,6 +79,12 @@ class Scenario:
     secondary_taps: int = 128
     recorded_base: tuple[str, str] | None = None    # (recording file, channel)
     fundamental_channel: str | None = None   # the recording's fundamental (Hz), harmonics mode
+    road: tuple[str, float] | None = None    # (ISO 8608 class, speed m/s): design.road's floor
+
+    @property
+    def random_base(self) -> bool:
+        """True for a random base (band-limited noise or a road): attenuation by spectra."""
+        return self.broadband_band_hz is not None or self.road is not None
 
     @property
     def targets_per_segment(self) -> list[tuple[float, ...]]:
@@ -147,9 +156,9 @@ def _disturbances(raw: dict, where: str) -> tuple[tuple[float, float], ...]:
 
 def _base_motion(raw: dict, where: str, folder: Path) -> dict:
     """The fields of the base motion: tones, broadband or a recorded base (exactly one)."""
-    kinds = [k for k in ("segments", "broadband", "base") if k in raw]
+    kinds = [k for k in ("segments", "broadband", "base", "road") if k in raw]
     if len(kinds) != 1:
-        raise InputError(f"{where}: give exactly one of segments, broadband, base")
+        raise InputError(f"{where}: give exactly one of segments, broadband, base, road")
     fields: dict = {}
     if kinds[0] == "segments":
         fields["segments"] = _segments(raw, where)
@@ -175,6 +184,13 @@ def _base_motion(raw: dict, where: str, folder: Path) -> dict:
         if not path.is_file():
             raise InputError(f"{where}: base.file: {path} not found")
         fields["recorded_base"] = (str(path), str(base["channel"]))
+    if kinds[0] == "road":
+        from design.road import check_class
+
+        table = _table(raw["road"], f"{where}: road", {"class", "speed_m_s"},
+                       {"class", "speed_m_s"})
+        fields["road"] = (check_class(table["class"]),
+                          _number(table["speed_m_s"], f"{where}: road.speed_m_s", positive=True))
     return fields
 
 
@@ -246,7 +262,7 @@ def load_scenario(path: str | Path) -> Scenario:
 def shipped_scenarios() -> dict[str, Scenario]:
     """The shipped suite, ``datasets/scenarios/*.toml``, by name (sorted)."""
     folder = datasets_dir() / "scenarios"
-    return {p.stem: load_scenario(p) for p in sorted(folder.glob("*.toml"))}
+    return {p.stem: load_scenario(p) for p in sorted(folder.glob("*.toml"), key=lambda p: p.stem)}
 
 
 def get_scenario(name_or_path: str) -> Scenario:
@@ -305,7 +321,8 @@ def base_signal(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> Excitat
     fundamental = np.full(n, np.nan)
     bounds = []
     starts = [round(s.start_s * fs_hz) for s in scenario.segments] + [n]
-    tones = scenario.broadband_band_hz is None and scenario.recorded_base is None
+    tones = (scenario.broadband_band_hz is None and scenario.recorded_base is None
+             and scenario.road is None)
     for seg, lo, hi in zip(scenario.segments, starts[:-1], starts[1:], strict=True):
         bounds.append((lo, hi))
         if not tones:
@@ -321,6 +338,11 @@ def base_signal(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> Excitat
             fundamental[lo:hi] = seg.frequencies_hz[0] / scenario.harmonics[0]
     if scenario.recorded_base is not None:
         base, fundamental = _recorded(scenario, n, fs_hz)
+    if scenario.road is not None:
+        from design.road import floor_acceleration
+
+        base = floor_acceleration(scenario.road[0], scenario.road[1], n / fs_hz, fs_hz,
+                                  int(rng.integers(2**31)))
     for f, a in scenario.disturbances:
         base += a * np.sin(2 * np.pi * f * t + rng.uniform(0, 2 * np.pi))
     if scenario.broadband_band_hz is not None:

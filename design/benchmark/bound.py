@@ -96,7 +96,7 @@ def bound_db(scenario, plant, exc, off: np.ndarray, base_m_s2: np.ndarray,
     record (the last ``evaluate_s`` of each segment, after switch-on).
     """
     fs = plant.fs_hz
-    broadband = scenario.broadband_band_hz is not None
+    broadband = scenario.random_base
     nwin = int(scenario.evaluate_s * fs)
     out: dict[str, dict[str, dict[str, float]]] = {"bound_db": {},
                                                     "bound_out_of_sample_db": {}}

@@ -22,7 +22,7 @@ def _segment_results(scenario, plant, exc, off, on, switch_on) -> tuple[dict, li
     """Attenuation per sensor and target, and per segment at the error sensor with its
     settling time (the 2-s running median of the 1-s track against its own final value)."""
     fs = plant.fs_hz
-    broadband = scenario.broadband_band_hz is not None
+    broadband = scenario.random_base
     nwin = int(scenario.evaluate_s * fs)
     err = plant.sensor_index(scenario.error_sensor)
     attenuation = {s: {} for s in plant.sensor_names}
@@ -55,7 +55,7 @@ def _peak_results(scenario, plant, exc, off, on, switch_on) -> dict | None:
     """The thesis's measure beside the lock-in one: drop of the spectral peak at each target
     (:func:`design.metrics.peak_attenuation_db`) over the same steady windows; None for a
     broadband scenario (no target peak)."""
-    if scenario.broadband_band_hz is not None:
+    if scenario.random_base:
         return None
     nwin = int(scenario.evaluate_s * plant.fs_hz)
     out = {s: {} for s in plant.sensor_names}

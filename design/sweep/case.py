@@ -62,7 +62,7 @@ def resolve_base(plant: str | None, scenario: str, controllers: tuple[str, ...])
     for name in controllers:
         check_controller(name)
     model = load_rig_parameters()["occupant"]["model"] if sc.plant == "rig-twin" else None
-    single = (sc.broadband_band_hz is None and sc.harmonics is None
+    single = (not sc.random_base and sc.harmonics is None
               and sc.recorded_base is None
               and all(len(seg.frequencies_hz) == 1 for seg in sc.segments))
     return BaseInfo(plant or sc.plant, scenario, model, single,
