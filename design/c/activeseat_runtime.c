@@ -25,6 +25,19 @@
 #define ST_PH 4
 #define RESYNC_SAMPLES 128.0
 #define ANTI_WINDUP_GAIN 0.01
+/* broadband block (design/controllers/broadband.py, weighting.py) */
+#define BB_LW 8
+#define BB_LS 9
+#define BB_NORM 10
+#define BB_MU 11
+#define BB_KEEP 12
+#define BB_LAMBDA 13
+#define BB_FLOOR 14
+#define BB_TAPS 15
+#define BB_ST_PX 2
+#define BB_ST_PF 3
+#define BB_ST_POW 4
+#define BB_ST_W 5
 /* FBLMS (sysid/adaptive.py) */
 #define FB_HEADER 4
 #define FB_DIVERGED_LEVEL 1e100
@@ -446,6 +459,98 @@ static double online_step(double *state, const double *params, double error,
     return clip(params, y + v);
 }
 
+/* design/controllers/weighting.py: sos_step (transposed direct form II, section by section). */
+static double sos_step(const double *params, long p0, double *state, long s0, double x)
+{
+    long i, count = (long)params[p0];
+    double y = x;
+    for (i = 0; i < count; i++) {
+        long p = p0 + 1 + 5 * i, s = s0 + 2 * i;
+        double u = y;
+        y = params[p] * u + state[s];
+        state[s] = params[p + 1] * u - params[p + 3] * y + state[s + 1];
+        state[s + 1] = params[p + 2] * u - params[p + 4] * y;
+    }
+    return y;
+}
+
+/* design/controllers/broadband.py: broadband_kernel (with its comfort weighting). */
+static double broadband_step(double *state, const double *params, double error,
+                             double reference)
+{
+    long lw = (long)params[BB_LW], ls = (long)params[BB_LS];
+    long nx = lw > ls ? lw : ls;
+    long x_ring = BB_ST_W + lw, f_ring = x_ring + nx;
+    long w0 = BB_TAPS + ls;
+    long e_delays = f_ring + lw;
+    long f_delays = e_delays + 2 * (long)params[w0];
+    long k, j, px, pf;
+    int ok;
+    double x, xf = 0.0, lam, y = 0.0;
+    state[S_COUNT] += 1.0;
+    if (fabs(reference) < INFINITY) {
+        x = reference;
+        ok = error_ok(params, error);
+    } else {
+        x = 0.0;
+        ok = 0;
+    }
+    if (!ok) {
+        trip(state, params, BB_ST_W, BB_ST_W + lw);
+    }
+    px = (long)state[BB_ST_PX] + 1;
+    if (px >= nx) {
+        px = 0;
+    }
+    state[BB_ST_PX] = (double)px;
+    state[x_ring + px] = x;
+    j = px;
+    for (k = 0; k < ls; k++) {
+        xf += params[BB_TAPS + k] * state[x_ring + j];
+        j -= 1;
+        if (j < 0) {
+            j = nx - 1;
+        }
+    }
+    xf = sos_step(params, w0, state, f_delays, xf);
+    pf = (long)state[BB_ST_PF] + 1;
+    if (pf >= lw) {
+        pf = 0;
+    }
+    state[BB_ST_PF] = (double)pf;
+    state[f_ring + pf] = xf;
+    lam = params[BB_LAMBDA];
+    state[BB_ST_POW] = lam * state[BB_ST_POW] + (1.0 - lam) * xf * xf;
+    if (ok) {
+        double mu = params[BB_MU], g, keep = params[BB_KEEP];
+        if (params[BB_NORM] != 0.0) {
+            mu = mu / ((double)lw * state[BB_ST_POW] + params[BB_FLOOR]);
+        }
+        g = mu * sos_step(params, w0, state, e_delays, error);
+        j = pf;
+        for (k = 0; k < lw; k++) {
+            state[BB_ST_W + k] = keep * state[BB_ST_W + k] - g * state[f_ring + j];
+            j -= 1;
+            if (j < 0) {
+                j = lw - 1;
+            }
+        }
+    }
+    j = px;
+    for (k = 0; k < lw; k++) {
+        y += state[BB_ST_W + k] * state[x_ring + j];
+        j -= 1;
+        if (j < 0) {
+            j = nx - 1;
+        }
+    }
+    if (weights_bad(state, params, BB_ST_W, BB_ST_W + lw)) {
+        trip(state, params, BB_ST_W, BB_ST_W + lw);
+        return 0.0;
+    }
+    return clip(params, y);
+}
+
 size_t as_work_length(const double *params)
 {
     if ((long)params[P_KIND] == 2) {
@@ -466,12 +571,14 @@ double as_step(double *state, const double *params, double error, double referen
                double frequency_hz, double *work)
 {
     long kind = (long)params[P_KIND];
-    (void)reference;
     if (kind == 1) {
         return fxlms_step(state, params, error, frequency_hz);
     }
     if (kind == 2) {
         return online_step(state, params, error, frequency_hz, work);
+    }
+    if (kind == 3) {
+        return broadband_step(state, params, error, reference);
     }
     state[S_EVENTS] += 1.0;
     return 0.0;

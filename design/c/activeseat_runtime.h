@@ -1,10 +1,12 @@
-/* activeseat reference runtime (C99): narrow-band FXLMS and FXLMS with on-line FBLMS
- * secondary path modelling, running the flat params/state arrays exported by
- * `activeseat export CONTROLLER.json --format c-header` (AS_PARAMS, AS_STATE_INIT).
+/* activeseat reference runtime (C99): narrow-band FXLMS, FXLMS with on-line FBLMS
+ * secondary path modelling and broadband FXLMS (with its comfort weighting), running the flat
+ * params/state arrays exported by `activeseat export CONTROLLER.json --format c-header`
+ * (AS_PARAMS, AS_STATE_INIT).
  *
- * The layouts are those of design/controllers/common.py, fxlms.py, online.py and
- * sysid/adaptive.py; the order of every floating-point operation follows the numba kernels so
- * that the commands agree to rounding. No allocation: the caller owns state and work space.
+ * The layouts are those of design/controllers/common.py, fxlms.py, online.py, broadband.py,
+ * weighting.py and sysid/adaptive.py; the order of every floating-point operation follows the
+ * numba kernels so that the commands agree to rounding. No allocation: the caller owns state
+ * and work space.
  */
 #ifndef ACTIVESEAT_RUNTIME_H
 #define ACTIVESEAT_RUNTIME_H

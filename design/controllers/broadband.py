@@ -8,10 +8,20 @@ reference x'(n) = sum_k S_hat[k] x(n-k) drives the update (error convention e = 
 with mu(n) = mu (absolute) or mu_bar / (Lw P_x'(n) + floor), P_x'(n) = lambda P_x'(n-1) +
 (1 - lambda) x'(n)^2 (normalised, the default; eq. 7.21 bound mu_bar < 2).
 
+Comfort weighting (``comfort_weighting`` = "Wk", ...; :mod:`design.controllers.weighting`):
+the digital ISO 2631-1 weighting W filters both the error and the filtered reference,
+e_w = W e and x'_w = W x' = (W S_hat) x, and the update uses them in place of e and x',
+so the weights descend the mean square of the WEIGHTED error (the filtered-x gradient of
+E[e_w^2] with e_w = W d + (W S) u); the normalisation uses the power of x'_w. The same filter
+(its own delays) runs on both signals; without a weighting nothing changes.
+
 Kind-specific ``params``: [8] Lw, [9] Ls (S_hat taps), [10] normalised (0/1), [11] mu or mu_bar,
-[12] 1 - gamma, [13] lambda, [14] floor, [15 : 15+Ls] S_hat taps.
+[12] 1 - gamma, [13] lambda, [14] floor, [15 : 15+Ls] S_hat taps, [15+Ls] K (weighting
+sections, 0 for none) and 5 K section coefficients.
 Kind-specific ``state``: [2] x ring index, [3] x' ring index, [4] P_x', [5 : 5+Lw] weights,
-then the x ring (length Nx = max(Lw, Ls)) and the x' ring (length Lw), newest at its index.
+then the x ring (length Nx = max(Lw, Ls)), the x' ring (length Lw, the weighted x'), newest
+at its index, then the weighting's delays on the error (2 K) and on x' (2 K). On a watchdog
+sample (non-finite reference or bad error) the error's weighting does not advance.
 A non-finite reference is a watchdog event (0 is pushed instead).
 """
 
@@ -32,7 +42,15 @@ from design.controllers.common import (
     weights_bad,
 )
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
+from design.controllers.weighting import (
+    SECTION_STATE,
+    check_weighting,
+    sos_step,
+    weighting_coefficients,
+    weighting_params,
+)
 from fitting.errors import InputError
+from sysid import comfort
 from sysid.kernel_cache import cached_kernel
 
 CODE = 3  # kernel code of fxlms-broadband (params[0])
@@ -49,6 +67,9 @@ def broadband_kernel(state, params, error, reference, frequency_hz):
     nx = max(lw, ls)
     x_ring = ST_W + lw
     f_ring = x_ring + nx
+    w0 = BB_TAPS + ls
+    e_delays = f_ring + lw
+    f_delays = e_delays + SECTION_STATE * int(params[w0])
     x, ok = reference_inputs(state, params, error, reference)
     if not ok:
         trip(state, params, ST_W, ST_W + lw)
@@ -64,6 +85,7 @@ def broadband_kernel(state, params, error, reference, frequency_hz):
         j -= 1
         if j < 0:
             j = nx - 1
+    xf = sos_step(params, w0, state, f_delays, xf)
     pf = int(state[ST_PF]) + 1
     if pf >= lw:
         pf = 0
@@ -75,7 +97,7 @@ def broadband_kernel(state, params, error, reference, frequency_hz):
         mu = params[BB_MU]
         if params[BB_NORM] != 0.0:
             mu = mu / (lw * state[ST_POW] + params[BB_FLOOR])
-        g = mu * error
+        g = mu * sos_step(params, w0, state, e_delays, error)
         keep = params[BB_KEEP]
         j = pf
         for k in range(lw):
@@ -120,12 +142,13 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
                           f"{where}.normalization_floor", positive=True)
     if leak >= 1.0 or lam >= 1.0:
         raise InputError(f"{where}: leakage and power_forgetting must be below 1")
+    sos = check_weighting(coefficients.get("comfort_weighting"), f"{where}.comfort_weighting")
     params = np.array(
         header_params(CODE, fs_hz, limits)
         + [float(lw), float(taps.size), 1.0 if normalised else 0.0, mu, 1.0 - leak, lam, floor]
-        + [float(t) for t in taps]
+        + [float(t) for t in taps] + weighting_params(sos)
     )
-    state = np.zeros(ST_W + lw + max(lw, taps.size) + lw)
+    state = np.zeros(ST_W + lw + max(lw, taps.size) + lw + 2 * SECTION_STATE * sos.shape[0])
     state[ST_PX] = -1.0
     state[ST_PF] = -1.0
     return params, state, (ST_W, ST_W + lw)
@@ -139,11 +162,13 @@ def design_broadband(
     reference_rms: float = 1.0,
     mu_bar: float = 0.01,
     leakage: float = 1e-6,
+    comfort_weighting: str | None = None,
 ) -> tuple[dict, dict]:
     """Return (coefficients, notes) of a broadband FXLMS on ``secondary``'s taps.
 
     Default: normalised step mu_bar = 0.01 (eq. 7.21: mu_bar < 2). An absolute ``step_size``
-    is checked against 2 / (Lw P_x') with P_x' = reference_rms^2 sum(S_hat^2).
+    is checked against 2 / (Lw P_x') with P_x' = reference_rms^2 sum(S_hat^2) (with a
+    ``comfort_weighting``, of the weighted S_hat, W S_hat, whose filtered reference it uses).
     """
     taps = np.asarray(secondary.taps, dtype=float)
     if taps.size == 0:
@@ -154,7 +179,10 @@ def design_broadband(
         if isinstance(step_size, str) or np.size(step_size) != 1:
             raise InputError("step_size: the broadband controller takes one number")
         mu = float(np.ravel(step_size)[0])
-        bound = rules.broadband_bound(filter_taps, taps, reference_rms)
+        weighted = taps
+        if comfort_weighting is not None:
+            weighted = comfort.weight(taps, float(secondary.fs_hz), comfort_weighting)
+        bound = rules.broadband_bound(filter_taps, weighted, reference_rms)
         if not 0 < mu < bound:
             raise InputError(
                 f"step_size: {mu:g} is outside the eq. 7.21 stability bound (0, {bound:.3g}) "
@@ -171,8 +199,12 @@ def design_broadband(
         "normalization_floor": 1e-6 * filter_taps * energy * reference_rms**2,
         "secondary_tap_count": int(taps.size),
         "secondary_taps": taps,
+        "comfort_weighting": weighting_coefficients(comfort_weighting, float(secondary.fs_hz)),
     }
-    return coefficients, {"step_rule": rule}
+    notes = {"step_rule": rule}
+    if comfort_weighting is not None:
+        notes["objective"] = f"mean square of the {comfort_weighting}-weighted error"
+    return coefficients, notes
 
 
 # ----------------------------------------------------------------------------- registry
@@ -187,6 +219,9 @@ class BroadbandOptions(DesignOptions):
     reference_rms : expected r.m.s. of the reference (m/s^2), for the bound and the limits.
     mu_bar : normalised step of the default rule (eq. 7.21: mu_bar < 2).
     leakage : weight leakage per sample.
+    comfort_weighting : None (minimise the raw error) or an ISO 2631-1 weighting name of
+        :mod:`sysid.comfort` ("Wk" vertical, "We" rotational, "Wd" horizontal, ...): minimise
+        the weighted error (the filter on the error and on the filtered reference).
     """
 
     step_size: float | None = None
@@ -194,13 +229,14 @@ class BroadbandOptions(DesignOptions):
     reference_rms: float = 1.0
     mu_bar: float = 0.01
     leakage: float = 1e-6
+    comfort_weighting: str | None = None
 
 
 def design(secondary, primary, options: BroadbandOptions) -> tuple[dict, dict]:
     """Registry entry: :func:`design_broadband` with ``options``."""
     return design_broadband(secondary, options.step_size, filter_taps=options.filter_taps,
                             reference_rms=options.reference_rms, mu_bar=options.mu_bar,
-                            leakage=options.leakage)
+                            leakage=options.leakage, comfort_weighting=options.comfort_weighting)
 
 
 KIND = register_controller(ControllerKind(

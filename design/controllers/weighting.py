@@ -1,0 +1,86 @@
+"""Comfort weighting inside a controller: an ISO 2631-1 weighting as a run-time IIR filter.
+
+A controller with a ``comfort_weighting`` carries the digital weighting of
+:mod:`sysid.comfort` (``name``, e.g. "Wk"; ``sos``, its second-order sections at the
+controller's rate, scipy layout [b0, b1, b2, 1, a1, a2]) in its coefficients, so that
+CONTROLLER.json records which weighting the design minimises and the C runtime can run it.
+
+Flat layout (any kernel that weights a signal): in ``params``, [p0] the number of sections K,
+then 5 values per section (b0, b1, b2, a1, a2); in ``state``, 2 values per section and per
+filtered signal (the transposed direct form II delays z1, z2, as scipy's ``sosfilt``):
+
+    y = b0 x + z1,   z1 <- b1 x - a1 y + z2,   z2 <- b2 x - a2 y,
+
+section after section. K = 0 passes the signal through unchanged (not a single operation).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from design.controllers.common import finite_array
+from fitting.errors import InputError
+from sysid import comfort
+from sysid.kernel_cache import cached_kernel
+
+SECTION_PARAMS = 5
+SECTION_STATE = 2
+
+
+def weighting_coefficients(name: str | None, fs_hz: float) -> dict | None:
+    """The ``comfort_weighting`` block of a design at ``fs_hz`` (None: no weighting)."""
+    if name is None:
+        return None
+    comfort.check_name(name)
+    return {"name": name, "sos": comfort.sos(name, fs_hz)}
+
+
+def check_weighting(value, where: str) -> np.ndarray:
+    """The sections (K x 6) of a ``comfort_weighting`` block (None: 0 sections); InputError
+    for an unknown name, a bad shape, a0 != 1 or an unstable section."""
+    if value is None:
+        return np.zeros((0, 6))
+    if not isinstance(value, dict) or set(value) != {"name", "sos"}:
+        raise InputError(f"{where}: expected null or a table with name and sos")
+    comfort.check_name(value["name"])
+    sos = finite_array(value["sos"], f"{where}.sos", ndim=2)
+    if sos.shape[1] != 6:
+        raise InputError(f"{where}.sos: expected rows of 6 (b0 b1 b2 a0 a1 a2), got {sos.shape}")
+    if np.any(sos[:, 3] != 1.0):
+        raise InputError(f"{where}.sos: every section must have a0 = 1")
+    for i, row in enumerate(sos):
+        if np.any(np.abs(np.roots(row[3:])) >= 1.0):
+            raise InputError(f"{where}.sos[{i}]: the section is unstable (pole on or outside "
+                             "the unit circle)")
+    return sos
+
+
+def weighting_params(sos: np.ndarray) -> list[float]:
+    """The params slots of the weighting: K, then b0, b1, b2, a1, a2 per section."""
+    out = [float(sos.shape[0])]
+    for row in sos:
+        out += [float(row[0]), float(row[1]), float(row[2]), float(row[4]), float(row[5])]
+    return out
+
+
+def gain_at(value: dict | None, fs_hz: float, frequency_hz) -> np.ndarray:
+    """|W(f)| of the digital weighting block ``value`` at ``frequency_hz`` (1 without one)."""
+    f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+    if value is None:
+        return np.ones(f.size)
+    return np.abs(comfort.digital_response(value["name"], fs_hz, f))
+
+
+@cached_kernel()
+def sos_step(params, p0, state, s0, x):
+    """Filter one sample ``x`` through the sections at params[p0:] with delays at state[s0:]."""
+    count = int(params[p0])
+    y = x
+    for i in range(count):
+        p = p0 + 1 + SECTION_PARAMS * i
+        s = s0 + SECTION_STATE * i
+        u = y
+        y = params[p] * u + state[s]
+        state[s] = params[p + 1] * u - params[p + 3] * y + state[s + 1]
+        state[s + 1] = params[p + 2] * u - params[p + 4] * y
+    return y

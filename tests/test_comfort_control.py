@@ -1,0 +1,140 @@
+"""Comfort-weighted controllers: the weighted broadband FXLMS update, its C runtime, the
+weighted LQG and the narrow-band per-tone weights."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.signal
+
+from design.controllers import design_controller
+from design.export import c_header, load_controller, write_controller
+from design.runtime import Runtime
+from fitting.errors import InputError
+from sysid import comfort
+from sysid.paths import PathModel
+
+FS = 1000.0
+C_DIR = Path(__file__).resolve().parents[1] / "design" / "c"
+
+
+def _secondary(n: int = 96) -> PathModel:
+    b, a, _ = scipy.signal.cont2discrete(([1.2 * 157**2], [1, 2 * 0.2 * 157, 157**2]),
+                                         1 / FS, "zoh")
+    impulse = np.zeros(n)
+    impulse[0] = 1.0
+    taps = np.r_[0.0, scipy.signal.lfilter(np.ravel(b), a, impulse)][:n]
+    return PathModel("fir", FS, "u", "e", taps)
+
+
+def _signals(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    sos = scipy.signal.butter(4, [0.5, 25.0], btype="band", fs=FS, output="sos")
+    reference = scipy.signal.sosfilt(sos, rng.standard_normal(n))
+    error = 0.5 * reference + 0.05 * rng.standard_normal(n)
+    return error, reference
+
+
+def _broadband(weighting, secondary=None):
+    return design_controller("fxlms-broadband", secondary or _secondary(), filter_taps=32,
+                             reference_rms=0.3, mu_bar=0.05, comfort_weighting=weighting)
+
+
+def test_weighted_update_is_the_raw_update_on_weighted_signals():
+    """The Wk-weighted controller fed (e, x) equals a raw controller whose S_hat is the impulse
+    response of W S_hat (exact over the run's length) fed (W e, x): the update descends the
+    weighted error."""
+    n = 3000
+    error, reference = _signals(n)
+    weighted = Runtime(_broadband("Wk")).run(error, reference)
+    secondary = _secondary()
+    impulse = np.zeros(n)
+    impulse[: secondary.taps.size] = secondary.taps
+    w_taps = comfort.weight(impulse, FS, "Wk")
+    raw = design_controller("fxlms-broadband", PathModel("fir", FS, "u", "e", w_taps),
+                            filter_taps=32, reference_rms=0.3, mu_bar=0.05)
+    document = json.loads(json.dumps(raw.config, default=_plain))
+    document["coefficients"]["normalization_floor"] = _broadband("Wk").config["coefficients"][
+        "normalization_floor"]
+    raw = load_controller_from(document)
+    replay = Runtime(raw).run(comfort.weight(error, FS, "Wk"), reference)
+    scale = float(np.max(np.abs(weighted)))
+    assert scale > 1e-3
+    np.testing.assert_allclose(weighted, replay, rtol=1e-9, atol=1e-9 * scale)
+    plain = Runtime(_broadband(None)).run(error, reference)
+    assert np.max(np.abs(plain - weighted)) > 0.05 * scale
+
+
+def load_controller_from(document: dict):
+    from design.export import controller_from_document
+
+    return controller_from_document(json.loads(json.dumps(document, default=_plain)))
+
+
+def _plain(value):
+    return np.asarray(value).tolist()
+
+
+def test_weighting_is_recorded_and_checked(tmp_path):
+    ctrl = _broadband("Wk")
+    path = tmp_path / "C.json"
+    write_controller(path, ctrl)
+    document = json.loads(path.read_text())
+    block = document["coefficients"]["comfort_weighting"]
+    assert block["name"] == "Wk" and len(block["sos"]) == 4
+    assert document["design"]["options"]["comfort_weighting"] == "Wk"
+    assert load_controller(path).params.size == ctrl.params.size
+    assert _broadband(None).config["coefficients"]["comfort_weighting"] is None
+    schema_names = json.loads((Path(__file__).resolve().parents[1] / "design" / "schema"
+                               / "controller.schema.json").read_text())["$defs"][
+        "comfort_weighting"]["oneOf"][1]["properties"]["name"]["enum"]
+    assert schema_names == list(comfort.WEIGHTINGS)
+    unstable = json.loads(path.read_text())
+    unstable["coefficients"]["comfort_weighting"]["sos"][0][5] = 1.5
+    with pytest.raises(InputError, match=r"comfort_weighting.sos\[0\]: the section is unstable"):
+        load_controller_from(unstable)
+    with pytest.raises(InputError, match="unknown name 'Wq'"):
+        _broadband("Wq")
+
+
+@pytest.fixture(scope="module")
+def c_build_dir(tmp_path_factory):
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc is not installed")
+    return tmp_path_factory.mktemp("cbuild")
+
+
+def _c_replay(build: Path, name: str, controller, e, r) -> tuple[np.ndarray, int]:
+    folder = build / name
+    folder.mkdir()
+    (folder / "controller.h").write_text(c_header(controller))
+    exe = folder / "replay"
+    subprocess.run(
+        ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", f"-I{C_DIR}", f"-I{folder}",
+         str(C_DIR / "replay_main.c"), str(C_DIR / "activeseat_runtime.c"), "-o", str(exe),
+         "-lm"],
+        check=True, capture_output=True, text=True,
+    )
+    lines = "".join(f"{float(a).hex()} {float(b).hex()} nan\n" for a, b in zip(e, r, strict=True))
+    done = subprocess.run([str(exe)], input=lines, check=True, capture_output=True, text=True)
+    return np.array([float.fromhex(v) for v in done.stdout.split()]), int(done.stderr.strip())
+
+
+@pytest.mark.parametrize("weighting", [None, "Wk"])
+def test_c_runtime_equals_python_for_the_broadband_fxlms(c_build_dir, weighting):
+    error, reference = _signals(6000, seed=2)
+    error[2500] = np.nan        # a sensor drop-out and a reference drop-out: watchdog paths
+    reference[4000] = np.inf
+    python = Runtime(_broadband(weighting))
+    py_commands = python.run(error, reference)
+    c_commands, c_events = _c_replay(c_build_dir, str(weighting), python.controller, error,
+                                     reference)
+    scale = float(np.max(np.abs(py_commands)))
+    assert scale > 1e-3
+    np.testing.assert_allclose(c_commands, py_commands, rtol=1e-9, atol=1e-9 * scale)
+    assert c_events == python.watchdog_events == 2
