@@ -138,3 +138,29 @@ def test_c_runtime_equals_python_for_the_broadband_fxlms(c_build_dir, weighting)
     assert scale > 1e-3
     np.testing.assert_allclose(c_commands, py_commands, rtol=1e-9, atol=1e-9 * scale)
     assert c_events == python.watchdog_events == 2
+
+
+def test_weighted_lqg_model_carries_the_weighting_of_its_error():
+    """The augmented model's cost output h x is the digital Wk of its modelled error C x; the
+    filter gain does not correct the weighting's states; the closed loop is stable."""
+    secondary = _secondary()
+    raw = design_controller("lqg", secondary, frequencies_hz=[2.0, 6.0])
+    ctrl = design_controller("lqg", secondary, frequencies_hz=[2.0, 6.0], comfort_weighting="Wk")
+    c_raw, c = raw.config["coefficients"], ctrl.config["coefficients"]
+    n, n_w = np.asarray(c_raw["A"]).shape[0], 2 * len(c["comfort_weighting"]["sos"])
+    a, b, cc, m = (np.asarray(c[k], dtype=float) for k in ("A", "B", "C", "M"))
+    assert a.shape == (n + n_w, n + n_w) and np.all(m[n:] == 0) and np.all(cc[n:] == 0)
+    np.testing.assert_allclose(a[:n, :n], np.asarray(c_raw["A"]), rtol=0, atol=0)
+    from design.controllers.weighting import state_space
+
+    _, _, c_w, d_w = state_space(np.asarray(c["comfort_weighting"]["sos"]))
+    h = np.concatenate([d_w * cc[:n], c_w])
+    x = np.zeros(n + n_w)
+    u = np.random.default_rng(3).standard_normal(2000)
+    y, yw = np.zeros(u.size), np.zeros(u.size)
+    for k in range(u.size):
+        y[k], yw[k] = cc @ x, h @ x
+        x = a @ x + b * u[k]
+    np.testing.assert_allclose(yw, comfort.weight(y, FS, "Wk"), rtol=1e-9,
+                               atol=1e-9 * np.max(np.abs(yw)))
+    assert c["weights"]["lqr_r"] < c_raw["weights"]["lqr_r"]   # r on |W S|^2, W(2 Hz) ~ 0.53

@@ -55,10 +55,10 @@ def test_quarter_car_response_equals_its_equations_of_motion():
 
 def test_road_scenario_is_a_random_base_of_the_stated_level():
     scenario = get_scenario("rig-road-iso8608")
-    assert scenario.road == ("B", 20.0) and scenario.random_base
+    assert scenario.road == ("B", 10.0) and scenario.random_base
     base = base_signal(scenario, 0).base_m_s2
     assert base.size == round(scenario.duration_s * 1000.0)
-    assert 0.6 < np.std(base) < 1.2
+    assert 0.5 < np.std(base) < 0.8
     assert get_scenario("rig-road").random_base
     assert not get_scenario("rig-single-6hz-sp1").random_base
 

@@ -24,6 +24,18 @@ and limits the steady-state residual of each tone to about rho / (1 + rho). The 
 uncontrollable, so the LQR Riccati equation is solved on the model with the oscillators damped
 to radius 1 - 1e-4 per sample (a 10 s time constant at 1 kHz), which makes it stabilisable.
 
+Comfort weighting (``comfort_weighting`` = "Wk", ...): the model is augmented with the states
+x_w of the digital ISO 2631-1 weighting W (:func:`design.controllers.weighting.state_space`)
+driven by the modelled error, x_w(n+1) = A_w x_w + B_w C x, and the LQR cost is on its output,
+the weighted error e_w = C_w x_w + D_w C x: cost sum e_w^2 + r u^2, Q = h^T h with
+h = [D_w C, C_w]. The Kalman filter measures the raw error and is the one of the unweighted
+model (C and M extended by zeros): the weighting's states are not corrected by the innovation,
+they run on the filtered estimate of the error, C x(n|n) (a DARE on the augmented model, whose
+weighting states are unobservable and noise-free, is numerically ill-posed).
+The r rule is applied to the weighted path: r = rho min_k |W(f_k) S_hat(f_k)|^2
+(broadband: the mean of |W S_hat|^2 over 0.5-25 Hz). The runtime kernel is unchanged (a larger
+n). The weighting's states come last, after the plant and disturbance states.
+
 Runtime (per sample): innovation i = e - C x_p; x_f = x_p + M i; u = -K x_f, limited;
 x_p <- A x_f + B u (the limited u, so the estimator knows what was applied).
 Kind-specific ``params``: [8] n, [9 : 9+n^2] A (row-major), then B (n), C (n), M (n), K (n).
@@ -50,6 +62,7 @@ from design.controllers.common import (
     weights_bad,
 )
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
+from design.controllers.weighting import gain_at, state_space, weighting_coefficients
 from fitting.errors import InputError
 from sysid.kernel_cache import cached_kernel
 
@@ -246,11 +259,14 @@ def design_lqg(
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S,
     rho: float = DEFAULT_RHO,
     reference_rms: float = 1.0,
+    comfort_weighting: str | None = None,
 ) -> tuple[dict, dict]:
-    """Return (coefficients, notes) of the LQG baseline (rules in the module docstring)."""
+    """Return (coefficients, notes) of the LQG baseline (rules in the module docstring);
+    with ``comfort_weighting`` the cost is on the weighted error (augmented model)."""
     fs = float(secondary.fs_hz)
     taps = np.asarray(secondary.taps, dtype=float)
     rho = finite_number(rho, "rho", positive=True)
+    weighting = weighting_coefficients(comfort_weighting, fs)
     a_s, b_s, c_s = era_realisation(taps)
     n_p = a_s.shape[0]
     if frequencies_hz is not None:
@@ -261,7 +277,7 @@ def design_lqg(
         c_d = np.tile([1.0, 0.0], f.size)
         q_d = np.eye(2 * f.size) * (1.0 / (time_constant_s * fs)) ** 2
         r_v = 1.0
-        r_u = rho * float(np.min(gains)) ** 2
+        r_u = rho * float(np.min(gains * gain_at(weighting, fs, f))) ** 2
         mode = "tones"
     else:
         if primary is None:
@@ -271,7 +287,8 @@ def design_lqg(
         q_d = np.outer(b_d, b_d) * reference_rms**2
         r_v = 0.01 * reference_rms**2 * float(np.sum(np.asarray(primary.taps) ** 2))
         band = np.linspace(0.5, 25.0, 50)
-        r_u = rho * float(np.mean(rules.secondary_gain(taps, fs, band) ** 2))
+        r_u = rho * float(np.mean((rules.secondary_gain(taps, fs, band)
+                                   * gain_at(weighting, fs, band)) ** 2))
         mode = "broadband"
     a = scipy.linalg.block_diag(a_s, a_d)
     a_lqr = scipy.linalg.block_diag(a_s, a_d_lqr)
@@ -279,7 +296,8 @@ def design_lqg(
     c = np.concatenate([c_s, c_d])
     q = scipy.linalg.block_diag(np.zeros((n_p, n_p)), q_d)
     m, _ = kalman_filter_gain(a, c, q, r_v)
-    k = lqr_gain(a_lqr, b, np.outer(c, c), r_u)
+    a, a_lqr, b, c, m, h = _weighted_model(a, a_lqr, b, c, m, weighting)
+    k = lqr_gain(a_lqr, b, np.outer(h, h), r_u)
     coefficients = {
         "disturbance_model": mode,
         "frequencies_hz": None if frequencies_hz is None else f,
@@ -291,8 +309,12 @@ def design_lqg(
         "M": m,
         "L": a @ m,
         "K": k,
-        "weights": {"lqr_r": r_u, "lqr_q": "C^T C", "kalman_r": r_v,
+        "weights": {"lqr_r": r_u,
+                    "lqr_q": "C^T C" if weighting is None else
+                    "h^T h, h = [D_w C, C_w] (the weighted error)",
+                    "kalman_r": r_v,
                     "kalman_q_disturbance": float(q_d[0, 0]) if mode == "tones" else None},
+        "comfort_weighting": weighting,
     }
     radius = closed_loop_radius(coefficients)
     if not radius < STABILITY_MARGIN:
@@ -303,6 +325,22 @@ def design_lqg(
              "rule": f"r = rho min|S(f_k)|^2, rho = {rho:g}; q = (1/(tau fs))^2, tau = "
                      f"{time_constant_s:g} s"}
     return coefficients, notes
+
+
+def _weighted_model(a, a_lqr, b, c, m, weighting):
+    """The model augmented with the weighting's states (module docstring): (A, A for the LQR,
+    B, the measured C, the filter gain M, h of the LQR cost); unchanged without one."""
+    if weighting is None:
+        return a, a_lqr, b, c, m, c
+    a_w, b_w, c_w, d_w = state_space(weighting["sos"])
+    n, n_w = a.shape[0], a_w.shape[0]
+
+    def augment(top):
+        return np.block([[top, np.zeros((n, n_w))], [np.outer(b_w, c), a_w]])
+
+    return (augment(a), augment(a_lqr), np.concatenate([b, np.zeros(n_w)]),
+            np.concatenate([c, np.zeros(n_w)]), np.concatenate([m, np.zeros(n_w)]),
+            np.concatenate([d_w * c, c_w]))
 
 
 # ----------------------------------------------------------------------------- registry
@@ -316,19 +354,23 @@ class LqgOptions(DesignOptions):
     time_constant_s : sets the oscillators' process noise, q = (1 / (tau fs))^2 (s).
     rho : control weight, r = rho min|S(f_k)|^2.
     reference_rms : base r.m.s. (m/s^2) of the broadband disturbance model.
+    comfort_weighting : None (cost on the raw error) or an ISO 2631-1 weighting name of
+        :mod:`sysid.comfort` ("Wk", "We", "Wd", ...): cost on the weighted error.
     """
 
     frequencies_hz: tuple[float, ...] | None = None
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S
     rho: float = DEFAULT_RHO
     reference_rms: float = 1.0
+    comfort_weighting: str | None = None
 
 
 def design(secondary, primary, options: LqgOptions) -> tuple[dict, dict]:
     """Registry entry: :func:`design_lqg` with ``options``."""
     return design_lqg(secondary, primary, options.frequencies_hz,
                       time_constant_s=options.time_constant_s, rho=options.rho,
-                      reference_rms=options.reference_rms)
+                      reference_rms=options.reference_rms,
+                      comfort_weighting=options.comfort_weighting)
 
 
 KIND = register_controller(ControllerKind(

@@ -17,6 +17,7 @@ section after section. K = 0 passes the signal through unchanged (not a single o
 from __future__ import annotations
 
 import numpy as np
+import scipy.signal
 
 from design.controllers.common import finite_array
 from fitting.errors import InputError
@@ -84,3 +85,22 @@ def sos_step(params, p0, state, s0, x):
         state[s] = params[p + 1] * u - params[p + 3] * y + state[s + 1]
         state[s + 1] = params[p + 2] * u - params[p + 4] * y
     return y
+
+
+def state_space(sos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """(A, B, C, D) of the digital weighting ``sos`` as a cascade of its sections (two states
+    each, section i's output drives section i + 1): y(n) = C x(n) + D e(n),
+    x(n+1) = A x(n) + B e(n)."""
+    a = np.zeros((0, 0))
+    b = np.zeros(0)
+    c = np.zeros(0)
+    d = 1.0
+    for row in np.asarray(sos, dtype=float):
+        a_i, b_i, c_i, d_i = scipy.signal.tf2ss(row[:3], row[3:])
+        b_i, c_i, d_i = np.ravel(b_i), np.ravel(c_i), float(np.ravel(d_i)[0])
+        # the section's input is the cascade's output so far: C x + D e
+        a = np.block([[a, np.zeros((a.shape[0], 2))], [np.outer(b_i, c), a_i]])
+        b = np.concatenate([b, b_i * d])
+        c = np.concatenate([d_i * c, c_i])
+        d = d_i * d
+    return a, b, c, d
