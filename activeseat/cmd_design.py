@@ -15,6 +15,7 @@ from design.export import (
     write_controller,
 )
 from fitting.errors import InputError
+from sysid.comfort import WEIGHTINGS
 
 
 def _numbers(text: str | None, option: str) -> list[float] | None:
@@ -47,6 +48,7 @@ def _design(args: argparse.Namespace) -> int:
         "step_size": _step_size(args.step_size),
         "fundamental_hz": args.fundamental_hz,
         "time_constant_s": args.time_constant_s,
+        "comfort_weighting": args.comfort_weighting,
     }
     # only the options the user gave: a kind that has no such option says so by name
     options = {k: v for k, v in given.items() if v is not None}
@@ -94,6 +96,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="convergence time constant of the default step rule, s (fxlms, "
                    "fxlms-online, lqg; default 0.25): a longer one is a smaller step, closer "
                    "to the textbook 90 degree phase-error limit")
+    p.add_argument("--comfort-weighting", choices=list(WEIGHTINGS),
+                   help="minimise the ISO 2631-1 weighted error (Wk vertical, We rotational, "
+                   "Wd horizontal, ...): per-tone weights (fxlms, fxlms-online), a weighting "
+                   "filter (fxlms-broadband), weighted states (lqg); default: the raw error")
     p.add_argument("--command-limit", type=float, default=1116.0,
                    help="command limit in the unit of S's input (default 1116: one actuator's "
                    "peak force in N, thesis Table 5.1)")

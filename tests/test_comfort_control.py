@@ -164,3 +164,39 @@ def test_weighted_lqg_model_carries_the_weighting_of_its_error():
     np.testing.assert_allclose(yw, comfort.weight(y, FS, "Wk"), rtol=1e-9,
                                atol=1e-9 * np.max(np.abs(yw)))
     assert c["weights"]["lqr_r"] < c_raw["weights"]["lqr_r"]   # r on |W S|^2, W(2 Hz) ~ 0.53
+
+
+def _tone_amplitude(x, f):
+    t = np.arange(x.size) / FS
+    basis = np.column_stack([np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t)])
+    return float(np.hypot(*np.linalg.lstsq(basis, x, rcond=None)[0]))
+
+
+def test_narrowband_tone_weights_change_the_rate_not_the_optimum():
+    secondary = _secondary()
+    n = 15000
+    t = np.arange(n) / FS
+    d = np.sin(2 * np.pi * 2.0 * t) + np.sin(2 * np.pi * 6.0 * t + 1.0)
+    taps = secondary.taps
+    result = {}
+    for weighting in (None, "Wk"):
+        ctrl = design_controller("fxlms", secondary, frequencies_hz=[2.0, 6.0],
+                                 comfort_weighting=weighting)
+        rt = Runtime(ctrl)
+        u = np.zeros(n + taps.size)
+        e = np.zeros(n)
+        for k in range(n):
+            e[k] = d[k] + float(np.dot(taps[1:], u[k + 1 : taps.size + k][::-1]))
+            u[taps.size + k] = rt.step(e[k])
+        result[weighting] = e
+    coefficients = design_controller("fxlms", secondary, frequencies_hz=[2.0, 6.0],
+                                     comfort_weighting="Wk").config["coefficients"]
+    np.testing.assert_allclose(coefficients["tone_weights"],
+                               comfort.weighting_gain("Wk", [2.0, 6.0]))
+    for e in result.values():       # both converge to the full cancellation of each tone
+        assert _tone_amplitude(e[-2000:], 2.0) < 1e-3 and _tone_amplitude(e[-2000:], 6.0) < 1e-3
+    early = slice(250, 750)          # |Wk(2 Hz)|^2 = 0.28: the 2 Hz tone converges slower
+    assert _tone_amplitude(result["Wk"][early], 2.0) > 2 * _tone_amplitude(result[None][early],
+                                                                           2.0)
+    with pytest.raises(InputError, match="needs the design frequencies"):
+        design_controller("fxlms", secondary, harmonics=[1, 2], comfort_weighting="Wk")

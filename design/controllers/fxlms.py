@@ -73,6 +73,7 @@ from design.controllers.common import (
     weights_bad,
 )
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
+from design.controllers.weighting import tone_steps
 from fitting.errors import InputError
 from sysid.kernel_cache import cached_kernel
 
@@ -387,11 +388,18 @@ def design_narrowband(
     fundamental_hz=None,
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S,
     leakage: float = 1e-6,
+    comfort_weighting: str | None = None,
 ) -> tuple[dict, dict]:
     """Return (coefficients, design notes) of a narrow-band FXLMS on ``secondary``'s taps.
 
     ``step_size``: None (the rule of ``rules``: normalised, alpha = 2 / (tau fs)), a number or
     one number per frequency (absolute mu, checked against eq. 7.21), or a thesis table name.
+
+    ``comfort_weighting`` (an ISO 2631-1 weighting name): per-tone weights |W(f_k)| on the
+    error, :func:`design.controllers.weighting.tone_steps`. With one error sensor and one
+    sub-controller per tone, each tone's optimum is its full cancellation, which a positive
+    weight does not move: the weighting changes only the per-tone convergence rate (time
+    constant tau / |W(f_k)|^2), not the attenuation the controller converges to.
     """
     fs = float(secondary.fs_hz)
     taps = np.asarray(secondary.taps, dtype=float)
@@ -402,6 +410,8 @@ def design_narrowband(
     peak2 = float(np.max(rules.secondary_gain(taps, fs, grid))) ** 2
     steps, normalised, rule = _step_sizes(step_size, design_f, m_count, taps, fs,
                                           time_constant_s, peak2)
+    steps, tone_weights, rule = tone_steps(comfort_weighting, steps, normalised, design_f,
+                                           taps, fs, rule)
     coefficients = {
         "mode": "fixed" if frequencies_hz is not None else "harmonics",
         "step_normalized": normalised,
@@ -411,6 +421,8 @@ def design_narrowband(
         "secondary_tap_count": int(taps.size),
         "secondary_taps": taps,
         "fundamental_hz": None if fundamental_hz is None else float(fundamental_hz),
+        "comfort_weighting": comfort_weighting,
+        "tone_weights": tone_weights,
     }
     if frequencies_hz is not None:
         coefficients["frequencies_hz"] = design_f
@@ -440,6 +452,8 @@ class NarrowbandOptions(DesignOptions):
         checked against eq. 7.21), or a thesis table name (``rules.thesis_step_sizes()``).
     time_constant_s : convergence time constant of the default rule (s).
     leakage : weight leakage per sample.
+    comfort_weighting : None or an ISO 2631-1 weighting name ("Wk", ...): per-tone weights
+        |W(f_k)| on the error (steps times |W(f_k)|^2; see :func:`design_narrowband`).
     """
 
     frequencies_hz: tuple[float, ...] | None = None
@@ -448,13 +462,15 @@ class NarrowbandOptions(DesignOptions):
     step_size: float | tuple[float, ...] | str | None = None
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S
     leakage: float = 1e-6
+    comfort_weighting: str | None = None
 
 
 def design(secondary, primary, options: NarrowbandOptions) -> tuple[dict, dict]:
     """Registry entry: :func:`design_narrowband` with ``options``."""
     return design_narrowband(secondary, options.frequencies_hz, options.harmonics,
                              options.step_size, fundamental_hz=options.fundamental_hz,
-                             time_constant_s=options.time_constant_s, leakage=options.leakage)
+                             time_constant_s=options.time_constant_s, leakage=options.leakage,
+                             comfort_weighting=options.comfort_weighting)
 
 
 def benchmark_options(options_type, scenario, plant, base_rms_m_s2: float):

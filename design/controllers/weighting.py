@@ -12,6 +12,11 @@ filtered signal (the transposed direct form II delays z1, z2, as scipy's ``sosfi
     y = b0 x + z1,   z1 <- b1 x - a1 y + z2,   z2 <- b2 x - a2 y,
 
 section after section. K = 0 passes the signal through unchanged (not a single operation).
+
+Narrow-band controllers take per-tone weights instead (:func:`tone_steps`): the cost
+sum_k |W(f_k)|^2 |e_k|^2, the weighted error's power at the tones, has the raw gradient times
+|W(f_k)|^2, so each tone's step is multiplied by its weight squared (``tone_weights`` |W(f_k)|
+of the analog weighting at the design frequencies, written to the coefficients).
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.signal
 
+from design.controllers import rules
 from design.controllers.common import finite_array
 from fitting.errors import InputError
 from sysid import comfort
@@ -104,3 +110,20 @@ def state_space(sos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, fl
         c = np.concatenate([d_i * c, c_i])
         d = d_i * d
     return a, b, c, d
+
+
+def tone_steps(name: str | None, steps: np.ndarray, normalised: bool, frequencies_hz, taps,
+               fs_hz: float, rule: str) -> tuple[np.ndarray, np.ndarray | None, str]:
+    """(steps, tone weights |W(f_k)| or None, rule text) of a narrow-band design with the
+    per-tone weights of weighting ``name`` (None: unchanged); absolute steps are checked
+    against eq. 7.21 again."""
+    if name is None:
+        return steps, None, rule
+    if frequencies_hz is None:
+        raise InputError("comfort_weighting: needs the design frequencies (frequencies_hz, "
+                         "or harmonics with fundamental_hz)")
+    weights = comfort.weighting_gain(name, frequencies_hz)
+    steps = steps * weights**2
+    if not normalised:
+        steps = rules.check_narrowband_steps(steps, taps, fs_hz, frequencies_hz, "step_size")
+    return steps, weights, f"{rule}; times |{name}(f_k)|^2 (comfort weighting)"
