@@ -69,7 +69,8 @@ def _peak_results(scenario, plant, exc, off, on, switch_on) -> dict | None:
 
 
 def _comfort(scenario, plant, exc, off, on, switch_on) -> dict:
-    """Wk-weighted r.m.s. and VDV per sensor over the last steady window, before and after."""
+    """Wk-weighted r.m.s. (m/s^2) and VDV (m/s^1.75) per sensor over the last steady window,
+    before and after, and the comfort gain 20 log10(before / after) of the Wk r.m.s. (dB)."""
     fs = plant.fs_hz
     last_lo = max(exc.segment_bounds[-1][1] - int(scenario.evaluate_s * fs), switch_on)
     out = {"wk_rms_before": {}, "wk_rms_after": {}, "vdv_before": {}, "vdv_after": {}}
@@ -80,7 +81,22 @@ def _comfort(scenario, plant, exc, off, on, switch_on) -> dict:
         out["wk_rms_after"][sensor] = metrics.rms(w_on)
         out["vdv_before"][sensor] = metrics.vdv(w_off, fs)
         out["vdv_after"][sensor] = metrics.vdv(w_on, fs)
+    out["comfort_gain_db"] = {s: _gain_db(out["wk_rms_before"][s], out["wk_rms_after"][s])
+                              for s in plant.sensor_names}
+    e = scenario.error_sensor
+    out["comfort"] = {"weighting": "Wk", "error_sensor": e,
+                      "wk_rms_before_m_s2": out["wk_rms_before"][e],
+                      "wk_rms_after_m_s2": out["wk_rms_after"][e],
+                      "vdv_before_m_s1_75": out["vdv_before"][e],
+                      "vdv_after_m_s1_75": out["vdv_after"][e],
+                      "gain_db": out["comfort_gain_db"][e],
+                      "vdv_gain_db": _gain_db(out["vdv_before"][e], out["vdv_after"][e])}
     return out
+
+
+def _gain_db(before: float, after: float) -> float:
+    """20 log10(before / after) (dB, positive = reduced)."""
+    return float(20.0 * np.log10(before / max(after, 1e-300)))
 
 
 def build_record(scenario, controller_name: str, seed: int, plant, exc, off, on, commands,
