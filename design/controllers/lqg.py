@@ -62,7 +62,12 @@ from design.controllers.common import (
     weights_bad,
 )
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
-from design.controllers.weighting import gain_at, state_space, weighting_coefficients
+from design.controllers.weighting import (
+    check_weighting,
+    gain_at,
+    state_space,
+    weighting_coefficients,
+)
 from fitting.errors import InputError
 from sysid.kernel_cache import cached_kernel
 
@@ -237,6 +242,7 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
         raise InputError(
             f"{where}: the LQG closed loop is unstable (spectral radius {radius:.6g} >= 1)"
         )
+    check_weighting(coefficients.get("comfort_weighting"), f"{where}.comfort_weighting")
     params = np.concatenate(
         [
             header_params(CODE, fs_hz, limits),
