@@ -200,3 +200,18 @@ def test_narrowband_tone_weights_change_the_rate_not_the_optimum():
                                                                            2.0)
     with pytest.raises(InputError, match="needs the design frequencies"):
         design_controller("fxlms", secondary, harmonics=[1, 2], comfort_weighting="Wk")
+
+
+def test_design_cli_takes_the_comfort_weighting(tmp_path, capsys):
+    from activeseat.cli import main
+    from sysid.paths import save_path
+
+    save_path(tmp_path / "S.json", _secondary())
+    out = tmp_path / "C.json"
+    assert main(["design", "--secondary", str(tmp_path / "S.json"), "--controller",
+                 "fxlms-broadband", "--comfort-weighting", "We", "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["coefficients"]["comfort_weighting"]["name"] == "We"
+    bad = tmp_path / "F.json"
+    assert main(["design", "--secondary", str(tmp_path / "S.json"), "--controller", "ffpi",
+                 "--frequencies", "6", "--comfort-weighting", "Wk", "--out", str(bad)]) == 2
+    assert "no option 'comfort_weighting'" in capsys.readouterr().err and not bad.exists()
