@@ -35,7 +35,7 @@ def _segment_results(scenario, plant, exc, off, on, switch_on) -> tuple[dict, li
     stays within 3 dB) and adaptation time (when it first gets within 3 dB,
     :func:`design.metrics.adaptation_time_s`)."""
     fs = plant.fs_hz
-    broadband = scenario.broadband_band_hz is not None
+    broadband = scenario.random_base
     nwin = int(scenario.evaluate_s * fs)
     err = plant.sensor_index(scenario.error_sensor)
     attenuation = {s: {} for s in plant.sensor_names}
@@ -70,7 +70,7 @@ def _peak_results(scenario, plant, exc, off, on, switch_on) -> dict | None:
     """The thesis's measure beside the lock-in one: drop of the spectral peak at each target
     (:func:`design.metrics.peak_attenuation_db`) over the same steady windows; None for a
     broadband scenario (no target peak)."""
-    if scenario.broadband_band_hz is not None:
+    if scenario.random_base:
         return None
     nwin = int(scenario.evaluate_s * plant.fs_hz)
     out = {s: {} for s in plant.sensor_names}
@@ -84,7 +84,8 @@ def _peak_results(scenario, plant, exc, off, on, switch_on) -> dict | None:
 
 
 def _comfort(scenario, plant, exc, off, on, switch_on) -> dict:
-    """Wk-weighted r.m.s. and VDV per sensor over the last steady window, before and after."""
+    """Wk-weighted r.m.s. (m/s^2) and VDV (m/s^1.75) per sensor over the last steady window,
+    before and after, and the comfort gain 20 log10(before / after) of the Wk r.m.s. (dB)."""
     fs = plant.fs_hz
     last_lo = max(exc.segment_bounds[-1][1] - int(scenario.evaluate_s * fs), switch_on)
     out = {"wk_rms_before": {}, "wk_rms_after": {}, "vdv_before": {}, "vdv_after": {}}
@@ -95,7 +96,22 @@ def _comfort(scenario, plant, exc, off, on, switch_on) -> dict:
         out["wk_rms_after"][sensor] = metrics.rms(w_on)
         out["vdv_before"][sensor] = metrics.vdv(w_off, fs)
         out["vdv_after"][sensor] = metrics.vdv(w_on, fs)
+    out["comfort_gain_db"] = {s: _gain_db(out["wk_rms_before"][s], out["wk_rms_after"][s])
+                              for s in plant.sensor_names}
+    e = scenario.error_sensor
+    out["comfort"] = {"weighting": "Wk", "error_sensor": e,
+                      "wk_rms_before_m_s2": out["wk_rms_before"][e],
+                      "wk_rms_after_m_s2": out["wk_rms_after"][e],
+                      "vdv_before_m_s1_75": out["vdv_before"][e],
+                      "vdv_after_m_s1_75": out["vdv_after"][e],
+                      "gain_db": out["comfort_gain_db"][e],
+                      "vdv_gain_db": _gain_db(out["vdv_before"][e], out["vdv_after"][e])}
     return out
+
+
+def _gain_db(before: float, after: float) -> float:
+    """20 log10(before / after) (dB, positive = reduced)."""
+    return float(20.0 * np.log10(before / max(after, 1e-300)))
 
 
 def build_record(scenario, controller_name: str, seed: int, plant, exc, off, on, commands,

@@ -75,6 +75,7 @@ from design.controllers.common import (
     weights_bad,
 )
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
+from design.controllers.weighting import tone_steps
 from fitting.errors import InputError
 from sysid.kernel_cache import cached_kernel
 
@@ -393,6 +394,7 @@ def design_narrowband(
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S,
     leakage: float = DEFAULT_LEAKAGE,
     effort_weight: float | None = None,
+    comfort_weighting: str | None = None,
 ) -> tuple[dict, dict]:
     """Return (coefficients, design notes) of a narrow-band FXLMS on ``secondary``'s taps.
 
@@ -401,6 +403,12 @@ def design_narrowband(
     ``effort_weight``: None (the weights leak by ``leakage`` per sample) or rho >= 0, a
     penalty on command power that sets the leakage (:mod:`design.controllers.effort`; needs
     the design frequencies, and ``leakage`` left at its default).
+
+    ``comfort_weighting`` (an ISO 2631-1 weighting name): per-tone weights |W(f_k)| on the
+    error, :func:`design.controllers.weighting.tone_steps`. With one error sensor and one
+    sub-controller per tone, each tone's optimum is its full cancellation, which a positive
+    weight does not move: the weighting changes only the per-tone convergence rate (time
+    constant tau / |W(f_k)|^2), not the attenuation the controller converges to.
     """
     fs = float(secondary.fs_hz)
     taps = np.asarray(secondary.taps, dtype=float)
@@ -411,6 +419,8 @@ def design_narrowband(
     peak2 = float(np.max(rules.secondary_gain(taps, fs, grid))) ** 2
     steps, normalised, rule = _step_sizes(step_size, design_f, m_count, taps, fs,
                                           time_constant_s, peak2)
+    steps, tone_weights, rule = tone_steps(comfort_weighting, steps, normalised, design_f,
+                                           taps, fs, rule)
     leak, effort_notes = effort.narrowband_leakage(leakage, DEFAULT_LEAKAGE, effort_weight,
                                                    steps, normalised, design_f, taps, fs)
     coefficients = {
@@ -422,6 +432,8 @@ def design_narrowband(
         "secondary_tap_count": int(taps.size),
         "secondary_taps": taps,
         "fundamental_hz": None if fundamental_hz is None else float(fundamental_hz),
+        "comfort_weighting": comfort_weighting,
+        "tone_weights": tone_weights,
     }
     if frequencies_hz is not None:
         coefficients["frequencies_hz"] = design_f
@@ -454,6 +466,8 @@ class NarrowbandOptions(DesignOptions):
     effort_weight : None, or the weight rho (dimensionless, >= 0) of command power in the
         cost E[e^2] + rho min|S_hat(f_k)|^2 E[u^2]; it sets the leakage (the same weight as
         :class:`design.controllers.lqg.LqgOptions`'s).
+    comfort_weighting : None or an ISO 2631-1 weighting name ("Wk", ...): per-tone weights
+        |W(f_k)| on the error (steps times |W(f_k)|^2; see :func:`design_narrowband`).
     """
 
     frequencies_hz: tuple[float, ...] | None = None
@@ -463,6 +477,7 @@ class NarrowbandOptions(DesignOptions):
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S
     leakage: float = DEFAULT_LEAKAGE
     effort_weight: float | None = None
+    comfort_weighting: str | None = None
 
 
 def design(secondary, primary, options: NarrowbandOptions) -> tuple[dict, dict]:
@@ -470,7 +485,8 @@ def design(secondary, primary, options: NarrowbandOptions) -> tuple[dict, dict]:
     return design_narrowband(secondary, options.frequencies_hz, options.harmonics,
                              options.step_size, fundamental_hz=options.fundamental_hz,
                              time_constant_s=options.time_constant_s, leakage=options.leakage,
-                             effort_weight=options.effort_weight)
+                             effort_weight=options.effort_weight,
+                             comfort_weighting=options.comfort_weighting)
 
 
 def benchmark_options(options_type, scenario, plant, base_rms_m_s2: float):
