@@ -23,11 +23,13 @@ def _subparser(name: str) -> argparse.ArgumentParser:
 
 
 def test_every_builtin_kind_is_dispatched_to_its_own_kernel():
-    assert sorted(BUILTIN_CODES) == sorted(k.code for k in CONTROLLER_KINDS.values())
+    # multichannel kinds take array I/O and are passed to their loops as functions
+    single = {name: kind for name, kind in CONTROLLER_KINDS.items() if kind.channels == "single"}
+    assert sorted(BUILTIN_CODES) == sorted(k.code for k in single.values())
     rng = np.random.default_rng(0)
     error = 0.1 * rng.standard_normal(400)
     reference = rng.standard_normal(400)
-    for name, kind in CONTROLLER_KINDS.items():
+    for name, kind in single.items():
         scenario = "sim-harmonics-4-8-12"
         a = design_for(scenario, name, 0, 1.0)
         b = design_for(scenario, name, 0, 1.0)
@@ -77,7 +79,8 @@ def test_schema_file_command_line_and_benchmark_follow_the_registry():
     built = schema()
     assert shipped["properties"]["controller"]["enum"] == list(kinds())
     assert shipped["allOf"] == built["allOf"]
-    assert set(controller_names()) == set(CONTROLLER_KINDS)
+    assert set(controller_names()) == {name for name, kind in CONTROLLER_KINDS.items()
+                                       if kind.channels == "single"}
     design = next(a for a in _subparser("design")._actions if a.dest == "controller")
     assert tuple(design.choices) == kinds()
 

@@ -36,8 +36,10 @@ _CACHE_SIZE = 32
 
 
 def controller_names() -> tuple[str, ...]:
-    """The registered controller kinds, sorted (the benchmark's ``all``)."""
-    return tuple(sorted(CONTROLLER_KINDS))
+    """The registered single-channel controller kinds, sorted (the benchmark's ``all``; the
+    multichannel kinds run on multichannel plants, :mod:`design.closed_loop_multichannel`)."""
+    return tuple(sorted(name for name, kind in CONTROLLER_KINDS.items()
+                        if kind.channels == "single"))
 
 
 def check_controller(name: str) -> str:

@@ -17,7 +17,14 @@ from importlib import metadata as _metadata
 
 import numpy as np
 
-from design.controllers import broadband, ffpi, fxlms, lqg, online  # registers the kinds
+from design.controllers import (  # registers the kinds
+    broadband,
+    ffpi,
+    fxlms,
+    fxlms_mc,
+    lqg,
+    online,
+)
 from design.controllers.common import finite_number
 from design.controllers.controller import Controller, plain
 from design.controllers.kernel import controller_kernel
@@ -34,7 +41,7 @@ from fitting.errors import InputError
 
 __all__ = ["CONTROLLER_KINDS", "SCHEMA_VERSION", "Controller", "ControllerKind",
            "DesignOptions", "broadband", "controller_kernel", "design_controller", "ffpi",
-           "fxlms", "kinds", "lqg", "make_options", "online", "register_controller"]
+           "fxlms", "fxlms_mc", "kinds", "lqg", "make_options", "online", "register_controller"]
 
 SCHEMA_VERSION = 1
 
@@ -126,4 +133,22 @@ def design_controller(kind: str, secondary, primary=None, options=None, *,
             **(provenance or {}),
         },
     }
+    if spec.channels == "multi":
+        document["channels"] = channels_block(secondary, primary)
     return Controller(plain(document))
+
+
+def channels_block(secondary, primary=None) -> dict:
+    """The ``channels`` block of a multichannel CONTROLLER.json: error and command names (from
+    the path's ``outputs``/``inputs`` when it has them, else error_0.., command_0..) and the
+    reference names (the primary path's inputs, when given)."""
+    n_err, n_cmd = np.shape(secondary.taps)[:2]
+    errors = tuple(getattr(secondary, "outputs", ()) or ())
+    commands = tuple(getattr(secondary, "inputs", ()) or ())
+    block = {"errors": list(errors) if len(errors) == n_err else
+             [f"error_{i}" for i in range(n_err)],
+             "commands": list(commands) if len(commands) == n_cmd else
+             [f"command_{j}" for j in range(n_cmd)]}
+    if primary is not None and getattr(primary, "inputs", None):
+        block["references"] = list(primary.inputs)
+    return block

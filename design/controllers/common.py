@@ -10,6 +10,8 @@ Every controller keeps its constants in ``params`` and everything it changes in 
     LQG state estimate or PI integrator whose magnitude exceeds it is a watchdog event),
     [6] watchdog shrink factor (on an event the weights are multiplied by it: 0 = reset,
     0 < s < 1 = leak), [7] reserved (0).
+Multichannel kinds (``ControllerKind.channels == "multi"``) keep their channel counts at
+    [8] n_err (errors in), [9] n_cmd (commands out).
 ``state`` header (all kinds), slots 0-1
     [0] watchdog events since the last reset, [1] samples processed since the last reset.
 
@@ -32,6 +34,7 @@ LAYOUT_VERSION = 2
 
 P_KIND, P_VERSION, P_FS, P_UMAX, P_EMAX, P_WMAX, P_SHRINK = 0, 1, 2, 3, 4, 5, 6
 P_HEADER = 8
+P_NERR, P_NCMD = 8, 9
 S_EVENTS, S_COUNT = 0, 1
 S_HEADER = 2
 

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from design.controllers.common import S_EVENTS, check_limits, finite_number
+from design.controllers.common import P_NCMD, P_NERR, S_EVENTS, check_limits, finite_number
 from design.controllers.kernel import BUILTIN_CODES, controller_kernel
 from design.controllers.registry import controller_kind, make_options
 from fitting.errors import InputError
@@ -62,11 +62,25 @@ class Controller:
         self.state = self.initial_state.copy()
         self.weights_range = (int(weights[0]), int(weights[1]))
         self._document = document
+        if kind.channels == "multi":
+            self.channel_names = _channel_names(document, self.channel_counts, where)
+
+    @property
+    def multichannel(self) -> bool:
+        """True for a multichannel kind (array I/O: :meth:`step_multichannel`)."""
+        return self.kind.channels == "multi"
 
     @property
     def config(self) -> dict:
         """The JSON-able description (the CONTROLLER.json document)."""
         return copy.deepcopy(self._document)
+
+    @property
+    def channel_counts(self) -> tuple[int, int]:
+        """(errors in, commands out): (1, 1) for a single-channel kind."""
+        if self.kind.channels == "multi":
+            return int(self.params[P_NERR]), int(self.params[P_NCMD])
+        return 1, 1
 
     @property
     def watchdog_events(self) -> int:
@@ -82,10 +96,47 @@ class Controller:
     def step(self, error: float, reference: float | None = None,
              frequency_hz: float | None = None) -> float:
         """Run one sample; return the command (in the unit of the S identification input)."""
+        if self.multichannel:
+            raise InputError(f"controller {self.name}: is multichannel (use step_multichannel)")
         r = _NAN if reference is None else float(reference)
         f = _NAN if frequency_hz is None else float(frequency_hz)
         return float(self.kernel(self.state, self.params, float(error), r, f))
 
+    def step_multichannel(self, errors, reference=None, frequency_hz: float | None = None
+                          ) -> np.ndarray:
+        """Run one sample of a multichannel kind: (n_err,) errors -> (n_cmd,) commands."""
+        if not self.multichannel:
+            raise InputError(f"controller {self.name}: is single-channel (use step)")
+        n_err, n_cmd = self.channel_counts
+        e = np.ascontiguousarray(errors, dtype=np.float64).ravel()
+        if e.size != n_err:
+            raise InputError(f"errors: {e.size} values for {n_err} error channels")
+        r = (np.zeros(0) if reference is None
+             else np.ascontiguousarray(reference, dtype=np.float64).ravel())
+        f = _NAN if frequency_hz is None else float(frequency_hz)
+        out = np.zeros(n_cmd)
+        self.kernel(self.state, self.params, e, r, f, out)
+        return out
+
     def reset(self) -> None:
         """Return to the initial state (zero weights, initial S_hat, seed, counters)."""
         self.state[:] = self.initial_state
+
+
+def _channel_names(document: dict, counts: tuple[int, int], where: str) -> dict:
+    """The ``channels`` block's error and command names; InputError if the counts disagree
+    with the coefficients' (n_err, n_cmd)."""
+    block = document.get("channels")
+    if not isinstance(block, dict):
+        raise InputError(f"{where}.channels: is missing (a multichannel controller names its "
+                         "errors and commands)")
+    out = {}
+    for key, count in zip(("errors", "commands"), counts, strict=True):
+        names = block.get(key)
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise InputError(f"{where}.channels.{key}: must be a list of names")
+        if len(names) != count:
+            raise InputError(f"{where}.channels.{key}: names {len(names)} channels, the "
+                             f"coefficients have {count}")
+        out[key] = tuple(names)
+    return out

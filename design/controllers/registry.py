@@ -59,6 +59,10 @@ class ControllerKind:
         other levels).
     coefficients_schema : JSON Schema of the ``coefficients`` block.
     description : one line for help texts.
+    channels : "single" (one error in, one command out: ``kernel(state, params, error,
+        reference, frequency_hz) -> command``) or "multi" (array I/O: ``kernel(state, params,
+        errors (n_err,), reference (n_ref,), frequency_hz, commands_out (n_cmd,)) -> None``,
+        run by :mod:`design.closed_loop_multichannel`; compiled once per process).
     """
 
     name: str
@@ -73,8 +77,14 @@ class ControllerKind:
     benchmark_options: Callable[..., Any]
     coefficients_schema: dict = field(default_factory=lambda: {"type": "object"})
     description: str = ""
+    channels: str = "single"
+
+    def __post_init__(self):
+        if self.channels not in CHANNEL_MODES:
+            raise ValueError(f"controller {self.name!r}: channels must be one of {CHANNEL_MODES}")
 
 
+CHANNEL_MODES = ("single", "multi")
 CONTROLLER_KINDS: dict[str, ControllerKind] = {}
 
 

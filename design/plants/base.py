@@ -79,6 +79,10 @@ class Plant:
     true_secondary_taps : the FIR (command -> error sensor) the plant really realises, when
         known (taps[k] multiplies the command k samples before the output).
     description : JSON-able facts for records and reports.
+    command_names : the commands, in the kernel's order (one: a single-channel plant).
+    base_names : the base inputs, in the kernel's order (one: a single-channel plant). A plant
+        with more than one of either is multichannel: its kernel takes arrays,
+        ``kernel(pstate, pparams, base (n_base,), commands (n_cmd,), outputs_out)``.
     """
 
     name: str
@@ -100,6 +104,13 @@ class Plant:
     table: dict | None = None
     true_secondary_taps: np.ndarray | None = None
     description: dict = field(default_factory=dict)
+    command_names: tuple[str, ...] = ("command",)
+    base_names: tuple[str, ...] = ("base_accel",)
+
+    @property
+    def multichannel(self) -> bool:
+        """True when the plant has more than one command or base input (array kernel)."""
+        return len(self.command_names) > 1 or len(self.base_names) > 1
 
     def new_state(self, seed: int = 0) -> np.ndarray:
         """Return a fresh initial state (the plant at rest), its noise generator seeded."""

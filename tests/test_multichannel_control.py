@@ -1,0 +1,148 @@
+"""Multichannel narrow-band FXLMS on a linear 2x2 FIR seat (front/rear actuators and sensors,
+base heave and pitch): both errors cancelled at each tone, where the ganged single-channel
+FXLMS leaves the pitch combination; the step rule, the stability check, the least-squares
+optimum and the one-line refusals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
+
+from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
+from design.controllers import design_controller, multichannel
+from design.controllers.multichannel import MimoPath
+from fitting.errors import InputError
+from sysid.paths import PathModel
+
+TONES = (6.0, 12.0, 18.0)
+N = 4000
+TAIL = slice(N - 1000, N)
+
+
+def _base(n=N):
+    t = np.arange(n) / FS
+    heave = (np.sin(2 * np.pi * 6 * t) + 0.5 * np.sin(2 * np.pi * 12 * t + 0.3)
+             + 0.3 * np.sin(2 * np.pi * 18 * t))
+    pitch = (0.8 * np.sin(2 * np.pi * 6 * t + 1.0) + 0.4 * np.sin(2 * np.pi * 12 * t - 0.5)
+             + 0.2 * np.sin(2 * np.pi * 18 * t + 2.0))
+    return np.column_stack([heave, pitch])
+
+
+def _run(controller, plant, base, on=0, errors=(0, 1)):
+    n = base.shape[0]
+    return run_closed_loop_multichannel(controller, plant, plant.new_state(0), base,
+                                        np.full(n, np.nan), np.zeros((n, 0)), list(errors), on)
+
+
+@pytest.fixture(scope="module")
+def seat():
+    s, p = two_by_two()
+    plant = mimo_fir_plant(s.taps, p.taps, noise_rms=1e-3)
+    base = _base()
+    off = design_controller("fxlms-mc", s, frequencies_hz=TONES)
+    uncontrolled, _ = _run(off, plant, base, on=N + 1)
+    return s, p, plant, base, uncontrolled
+
+
+def _reduction_db(uncontrolled, controlled, f, combine=None):
+    pick = combine or (lambda y: y)
+    return 20 * np.log10(tone_amplitude(pick(uncontrolled[TAIL]), f)
+                         / tone_amplitude(pick(controlled[TAIL]), f))
+
+
+def test_mc_fxlms_cancels_both_errors_where_the_ganged_fxlms_leaves_pitch(seat):
+    s, _, plant, base, uncontrolled = seat
+    controller = design_controller("fxlms-mc", s, frequencies_hz=TONES)
+    controlled, commands = _run(controller, plant, base)
+    assert controller.config["channels"] == {"errors": ["front", "rear"],
+                                             "commands": ["actuator_front", "actuator_rear"]}
+    for f in TONES:
+        for i in range(2):
+            assert _reduction_db(uncontrolled[:, i], controlled[:, i], f) >= 20.0, (f, i)
+    assert np.ptp(commands[TAIL, 0] - commands[TAIL, 1]) > 0.1  # the actuators differ
+    ganged = design_controller("fxlms", PathModel("fir", FS, "u", "e", ganged_secondary(s.taps)),
+                               frequencies_hz=TONES)
+    alike, alike_commands = _run(ganged, plant, base)
+    np.testing.assert_array_equal(alike_commands[:, 0], alike_commands[:, 1])
+    for f in TONES:
+        pitch = _reduction_db(uncontrolled, alike, f, lambda y: y[:, 0] - y[:, 1])
+        heave = _reduction_db(uncontrolled, alike, f, lambda y: y[:, 0] + y[:, 1])
+        assert abs(pitch) < 3.0, f
+        assert heave >= 20.0, f
+        print(f"{f:g} Hz: MC front/rear "
+              f"{_reduction_db(uncontrolled[:, 0], controlled[:, 0], f):.1f}/"
+              f"{_reduction_db(uncontrolled[:, 1], controlled[:, 1], f):.1f} dB; ganged heave "
+              f"{heave:.1f} dB, pitch {pitch:.1f} dB")
+
+
+def test_the_least_squares_optimum_predicts_an_overdetermined_loop(seat):
+    s, p, _, base, _ = seat
+    # a third error sensor (the pan's middle) that the two actuators cannot also zero
+    s3 = np.concatenate([s.taps, 0.5 * (s.taps[:1] + s.taps[1:]) * 1.3], axis=0)
+    p3 = np.concatenate([p.taps, np.array([[p.taps[0, 0], 0.0 * p.taps[0, 1]]])], axis=0)
+    plant = mimo_fir_plant(s3, p3)
+    controller = design_controller("fxlms-mc", MimoPath(FS, s3, s.inputs, ("f", "r", "m")),
+                                   frequencies_hz=TONES, time_constant_s=0.1)
+    controlled, _ = _run(controller, plant, base, errors=(0, 1, 2))
+    amplitudes = {6.0: (1.0, 0.8 * np.exp(1j * 1.0)), 12.0: (0.5 * np.exp(0.3j),
+                  0.4 * np.exp(-0.5j)), 18.0: (0.3, 0.2 * np.exp(2j))}
+    # sin(wt + phi) is the real part of -j e^{j phi} e^{jwt}
+    phasors = np.array([[-1j * a for a in amplitudes[f]] for f in TONES])
+    predicted = multichannel.predicted_residual(s3, p3, FS, TONES, phasors)
+    for k, f in enumerate(TONES):
+        measured = [tone_amplitude(controlled[TAIL, i], f) for i in range(3)]
+        np.testing.assert_allclose(measured, predicted["residual"][k], rtol=0.05)
+        assert np.min(predicted["attenuation_db"][k]) < 20.0  # not everything cancels
+    square = multichannel.predicted_residual(s.taps, p.taps, FS, TONES, phasors)
+    assert np.all(square["residual"] < 1e-9 * square["primary"])
+
+
+def test_step_rules_time_constants_and_stability_check(seat):
+    s = seat[0]
+    newton = design_controller("fxlms-mc", s, frequencies_hz=TONES, time_constant_s=0.2)
+    normalised = design_controller("fxlms-mc", s, frequencies_hz=TONES, time_constant_s=0.2,
+                                   step_rule="normalised")
+    for tau_newton, tau_norm, cond in zip(newton.config["design"]["mode_time_constants_s"],
+                                          normalised.config["design"]["mode_time_constants_s"],
+                                          newton.config["design"]["condition_numbers"],
+                                          strict=True):
+        assert max(tau_newton) < 0.2 * 1.1  # every mode at the time constant (delta = 1 %)
+        assert max(tau_norm) > 0.2 * 0.9 * cond**2  # the weak mode: cond^2 times slower
+    report = multichannel.stability_report(s.taps, -s.taps, FS, TONES, np.full(3, 0.01),
+                                           "newton")
+    assert not report["stable"]  # an S_hat of the wrong sign: eigenvalues with Re < 0
+    with pytest.raises(InputError, match="real part"):
+        multichannel.check_stability(s.taps, -s.taps, FS, TONES, np.full(3, 0.01), "newton",
+                                     0.01, 0.0)
+    bound = multichannel.stability_report(s.taps, s.taps, FS, TONES, np.ones(3),
+                                          "absolute")["step_bound"]
+    with pytest.raises(InputError, match="stability bound"):
+        design_controller("fxlms-mc", s, frequencies_hz=TONES, step_size=1.5 * max(bound))
+
+
+def test_singular_or_short_secondary_paths_are_refused_in_one_line(seat):
+    s = seat[0]
+    alike = np.stack([s.taps[:, 0], s.taps[:, 0]], axis=1)
+    for taps, match in ((alike, "singular at 6 Hz"), (s.taps[:1], "1 errors for 2 commands")):
+        with pytest.raises(InputError, match=match) as caught:
+            design_controller("fxlms-mc", MimoPath(FS, taps, (), ()), frequencies_hz=TONES)
+        assert "\n" not in str(caught.value)
+    with pytest.raises(InputError, match=r"expected an \(n_err, n_cmd, L\) array"):
+        design_controller("fxlms-mc", PathModel("fir", FS, "u", "e", s.taps[0, 0]),
+                          frequencies_hz=TONES)
+
+
+def test_watchdog_and_per_channel_limits(seat):
+    s, _, plant, base, _ = seat
+    controller = design_controller("fxlms-mc", s, frequencies_hz=TONES, command_limit=0.5)
+    _, commands = _run(controller, plant, base)
+    assert np.max(np.abs(commands)) <= 0.5
+    assert np.all(np.isfinite(commands))
+    controller.reset()
+    out = controller.step_multichannel([0.1, np.nan])
+    assert controller.watchdog_events == 1 and np.all(out == 0.0)
+    with pytest.raises(InputError, match="2 error channels"):
+        controller.step_multichannel([0.1])
+    with pytest.raises(InputError, match="step_multichannel"):
+        controller.step(0.1)
