@@ -24,6 +24,7 @@ from design.controllers import (  # registers the kinds
     fxlms_mc,
     lqg,
     online,
+    online_mc,
 )
 from design.controllers.common import finite_number
 from design.controllers.controller import Controller, plain
@@ -41,7 +42,8 @@ from fitting.errors import InputError
 
 __all__ = ["CONTROLLER_KINDS", "SCHEMA_VERSION", "Controller", "ControllerKind",
            "DesignOptions", "broadband", "controller_kernel", "design_controller", "ffpi",
-           "fxlms", "fxlms_mc", "kinds", "lqg", "make_options", "online", "register_controller"]
+           "fxlms", "fxlms_mc", "kinds", "lqg", "make_options", "online", "online_mc",
+           "register_controller"]
 
 SCHEMA_VERSION = 1
 

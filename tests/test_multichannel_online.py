@@ -1,0 +1,103 @@
+"""On-line identification of a 2x2 secondary path (multi-input FBLMS on uncorrelated auxiliary
+noises) and the ``fxlms-mc-online`` kind on the linear 2x2 FIR seat."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.signal
+from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
+from test_multichannel_control import TONES, _base, _run
+
+from design.controllers import Controller, design_controller, online_mc
+from design.controllers.multichannel import MimoPath, response_matrix
+from fitting.errors import InputError
+from sysid import adaptive
+
+N = 6000
+TAIL = slice(N - 1000, N)
+
+
+def _mfblms_run(s, x, d, mu0, c=0.0):
+    n_out, n_in, n_taps = s.shape
+    params = adaptive.mfblms_new_params(n_taps, n_in, n_out, mu0, 0.9, c)
+    state = np.zeros(adaptive.mfblms_state_length(n_taps, n_in, n_out))
+    for k in range(x.shape[0]):
+        adaptive.mfblms_push_deferred(state, params, x[k], d[k])
+    return state[4 : 4 + s.size].reshape(s.shape)
+
+
+def test_multi_input_fblms_identifies_each_path_from_the_shared_model_error():
+    rng = np.random.default_rng(0)
+    s = rng.standard_normal((2, 2, 16)) * np.exp(-np.arange(16) / 4.0)
+    x = rng.standard_normal((6000, 2))
+    d = np.stack([sum(scipy.signal.lfilter(s[i, j], [1.0], x[:, j]) for j in range(2))
+                  for i in range(2)], axis=1)
+    w = _mfblms_run(s, x, d, mu0=0.1)
+    assert np.linalg.norm(w - s) / np.linalg.norm(s) < 1e-4
+    # correlated inputs (the same noise on both actuators) cannot separate the paths
+    same = np.column_stack([x[:, 0], x[:, 0]])
+    d_same = np.stack([sum(scipy.signal.lfilter(s[i, j], [1.0], same[:, j]) for j in range(2))
+                       for i in range(2)], axis=1)
+    w_same = _mfblms_run(s, same, d_same, mu0=0.1)
+    assert np.linalg.norm(w_same - s) / np.linalg.norm(s) > 0.3
+
+
+@pytest.fixture(scope="module")
+def seat():
+    s, p = two_by_two()
+    plant = mimo_fir_plant(s.taps, p.taps, noise_rms=1e-3)
+    base = _base(N)
+    off = design_controller("fxlms-mc", s, frequencies_hz=TONES)
+    uncontrolled, _ = _run(off, plant, base, on=N + 1)
+    return s, plant, base, uncontrolled
+
+
+def test_online_mc_keeps_15_db_from_a_wrong_offline_model_and_improves_it(seat):
+    s, plant, base, uncontrolled = seat
+    wrong = 0.8 * s.taps * np.array([[1.0, 0.0], [0.0, 1.0]])[:, :, None]  # no cross paths
+    controller = design_controller("fxlms-mc-online", MimoPath(FS, wrong, s.inputs, s.outputs),
+                                   frequencies_hz=TONES, identification_step=0.05)
+    controlled, commands = _run(controller, plant, base)
+    assert controller.watchdog_events == 0
+    for f in TONES:
+        for i in range(2):
+            db = 20 * np.log10(tone_amplitude(uncontrolled[TAIL, i], f)
+                               / tone_amplitude(controlled[TAIL, i], f))
+            assert db >= 15.0, (f, i, db)
+    shat = online_mc.shat_taps(controller)
+    before = np.linalg.norm(wrong - s.taps) / np.linalg.norm(s.taps)
+    after = np.linalg.norm(shat - s.taps) / np.linalg.norm(s.taps)
+    # at the tones the loop's feedback biases the estimate (closed-loop identification)
+    at = response_matrix(s.taps, FS, TONES)
+    tones_before = np.abs(response_matrix(wrong, FS, TONES) - at).max()
+    tones_after = np.abs(response_matrix(shat, FS, TONES) - at).max()
+    print(f"on-line S_hat relative tap error {before:.3f} -> {after:.3f}; largest error at the "
+          f"tones {tones_before:.3f} -> {tones_after:.3f} (max |S| {np.abs(at).max():.3f})")
+    assert after < 0.85 * before
+    # the auxiliary noises are in the commands and uncorrelated between the actuators
+    noise = np.diff(commands[TAIL], axis=0)
+    assert abs(np.corrcoef(noise.T)[0, 1]) < 0.1
+
+
+def test_a_diverged_identification_falls_back_to_the_offline_model(seat):
+    s = seat[0]
+    controller = design_controller("fxlms-mc-online", s, frequencies_hz=TONES)
+    controller.step_multichannel([0.0, 0.0])
+    n_taps = s.taps.shape[2]
+    lo = controller.state.size - adaptive.mfblms_state_length(n_taps, 2, 2)
+    controller.state[lo + 2] = 1.0  # the FBLMS flags divergence
+    controller.step_multichannel([0.0, 0.0])
+    assert controller.watchdog_events == 1
+    np.testing.assert_array_equal(online_mc.shat_taps(controller), s.taps)
+
+
+def test_online_block_is_checked(seat):
+    s = seat[0]
+    document = design_controller("fxlms-mc-online", s, frequencies_hz=TONES).config
+    document["coefficients"]["online"]["fblms_block_length"] = 32
+    with pytest.raises(InputError, match="fblms_block_length"):
+        Controller(document)
+    del document["coefficients"]["online"]
+    with pytest.raises(InputError, match="online: is missing"):
+        Controller(document)
