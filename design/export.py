@@ -260,6 +260,11 @@ def named_arrays(controller: Controller) -> dict[str, np.ndarray]:
     return out
 
 
+def _channels_comment(controller: Controller) -> str:
+    names = {key: ", ".join(v).replace("*/", "") for key, v in controller.channel_names.items()}
+    return f"/* errors: {names['errors']}; commands: {names['commands']} */"
+
+
 def c_header(controller: Controller) -> str:
     """Return a C99 header with the controller's flat arrays and named coefficients."""
     doc = controller.config
@@ -285,6 +290,10 @@ def c_header(controller: Controller) -> str:
         f"#define AS_ERROR_LIMIT {_c_number(doc['limits']['error_limit'])}",
         f"#define AS_WEIGHT_LIMIT {_c_number(doc['limits']['weight_limit'])}",
         f"#define AS_WATCHDOG_SHRINK {_c_number(doc['limits']['watchdog_shrink'])}",
+        *([f"#define AS_N_ERR {controller.channel_counts[0]}",
+           f"#define AS_N_CMD {controller.channel_counts[1]}",
+           _channels_comment(controller)]
+          if controller.multichannel else []),
         f"#define AS_PARAMS_LEN {controller.params.size}",
         f"#define AS_STATE_LEN {controller.initial_state.size}",
         "",

@@ -8,6 +8,11 @@ fundamental where the controller tracks one), ``rt.reset()``, ``rt.config`` and
 identification input. ``Runtime`` wraps the same :class:`design.controllers.Controller` and the
 same numba kernel that the benchmark's compiled closed loop calls (for a kind registered outside
 this package, its own kernel through an uncached loop).
+
+A multichannel controller (``fxlms-mc``, ``fxlms-mc-online``) runs sample by sample with
+``commands = rt.step_multichannel(errors, reference=None, frequency_hz=None)`` ((n_err,) in,
+(n_cmd,) out, in the order of ``rt.channel_names``), and ``rt.run`` takes (n, n_err) errors and
+(n, n_ref) references and returns (n, n_cmd) commands.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import numpy as np
 from design.controllers import Controller
 from design.controllers.kernel import controller_kernel
 from design.export import load_controller
+from fitting.errors import InputError
 from sysid.kernel_cache import cached_kernel
 
 
@@ -33,6 +39,12 @@ def _run(state, params, error, reference, frequency_hz, out):
 def _run_generic(kernel, state, params, error, reference, frequency_hz, out):
     for n in range(error.size):
         out[n] = kernel(state, params, error[n], reference[n], frequency_hz[n])
+
+
+@numba.njit
+def _run_multichannel(kernel, state, params, errors, reference, frequency_hz, out):
+    for n in range(errors.shape[0]):
+        kernel(state, params, errors[n], reference[n], frequency_hz[n], out[n])
 
 
 class Runtime:
@@ -66,12 +78,25 @@ class Runtime:
         """Run one sample; return the limited command."""
         return self.controller.step(error, reference, frequency_hz)
 
+    def step_multichannel(self, errors, reference=None, frequency_hz: float | None = None
+                          ) -> np.ndarray:
+        """Run one sample of a multichannel controller: (n_err,) errors -> (n_cmd,) commands."""
+        return self.controller.step_multichannel(errors, reference, frequency_hz)
+
+    @property
+    def channel_names(self) -> dict:
+        """A multichannel controller's error and command names (``errors``, ``commands``)."""
+        return dict(getattr(self.controller, "channel_names", {}))
+
     def reset(self) -> None:
         """Back to the initial state (weights, S_hat, noise seed, counters)."""
         self.controller.reset()
 
     def run(self, error, reference=None, frequency_hz=None) -> np.ndarray:
-        """Step through whole arrays (open loop, e.g. a recorded run); return the commands."""
+        """Step through whole arrays (open loop, e.g. a recorded run); return the commands
+        ((n,) error -> (n,); multichannel: (n, n_err) errors -> (n, n_cmd))."""
+        if self.controller.multichannel:
+            return self._run_multichannel(error, reference, frequency_hz)
         e = np.ascontiguousarray(error, dtype=float)
         nan = np.full(e.size, np.nan)
         r = nan if reference is None else np.ascontiguousarray(reference, dtype=float)
@@ -82,4 +107,21 @@ class Runtime:
             _run(c.state, c.params, e, r, f, out)
         else:
             _run_generic(c.kernel, c.state, c.params, e, r, f, out)
+        return out
+
+    def _run_multichannel(self, errors, reference, frequency_hz) -> np.ndarray:
+        c = self.controller
+        n_err, n_cmd = c.channel_counts
+        e = np.ascontiguousarray(errors, dtype=float)
+        if e.ndim != 2 or e.shape[1] != n_err:
+            raise InputError(f"errors: expected an (n, {n_err}) array, got shape {e.shape}")
+        n = e.shape[0]
+        r = (np.zeros((n, 0)) if reference is None
+             else np.ascontiguousarray(reference, dtype=float).reshape(n, -1))
+        f = (np.full(n, np.nan) if frequency_hz is None
+             else np.ascontiguousarray(frequency_hz, dtype=float))
+        if f.shape != (n,):
+            raise InputError(f"frequency_hz: expected shape ({n},), got {f.shape}")
+        out = np.zeros((n, n_cmd))
+        _run_multichannel(c.kernel, c.state, c.params, e, r, f, out)
         return out

@@ -1,5 +1,6 @@
 /* activeseat reference runtime (C99): see activeseat_runtime.h. */
 #include "activeseat_runtime.h"
+#include "activeseat_internal.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -31,12 +32,12 @@
 
 static const double TWO_PI = 6.283185307179586;
 
-static int error_ok(const double *params, double error)
+int as_error_ok(const double *params, double error)
 {
     return fabs(error) <= params[P_EMAX];
 }
 
-static void trip(double *state, const double *params, long lo, long hi)
+void as_trip(double *state, const double *params, long lo, long hi)
 {
     long i;
     double shrink = params[P_SHRINK];
@@ -47,7 +48,7 @@ static void trip(double *state, const double *params, long lo, long hi)
     }
 }
 
-static int weights_bad(const double *state, const double *params, long lo, long hi)
+int as_weights_bad(const double *state, const double *params, long lo, long hi)
 {
     long i;
     double limit = params[P_WMAX];
@@ -59,7 +60,7 @@ static int weights_bad(const double *state, const double *params, long lo, long 
     return 0;
 }
 
-static double clip(const double *params, double u)
+double as_clip(const double *params, double u)
 {
     double limit = params[P_UMAX];
     if (!(fabs(u) < INFINITY)) {
@@ -197,23 +198,23 @@ static double fxlms_step(double *state, const double *params, double error,
     int ok;
     double y;
     state[S_COUNT] += 1.0;
-    ok = error_ok(params, error);
+    ok = as_error_ok(params, error);
     if (!ok) {
-        trip(state, params, lo, hi);
+        as_trip(state, params, lo, hi);
     }
     y = narrowband_step(state, params, params, NB_CH + 3 * m_count, 0.0, error, frequency_hz,
                         ok);
-    if (weights_bad(state, params, lo, hi)) {
-        trip(state, params, lo, hi);
+    if (as_weights_bad(state, params, lo, hi)) {
+        as_trip(state, params, lo, hi);
         return 0.0;
     }
     anti_windup(state, params, lo, hi, y);
-    return clip(params, y);
+    return as_clip(params, y);
 }
 
 /* ------------------------------------------------------------------ FFT (radix 2) */
 /* In-place complex FFT of n = 2^k points (re, im), sign -1 forward, +1 inverse (unscaled). */
-static void fft(double *re, double *im, long n, int sign)
+void as_fft(double *re, double *im, long n, int sign)
 {
     long i, j, len;
     for (i = 1, j = 0; i < n; i++) {
@@ -250,7 +251,7 @@ static void fft(double *re, double *im, long n, int sign)
 }
 
 /* irfft input: Hermitian extension of bins 0 .. n/2, imaginary parts of bins 0 and n/2 ignored */
-static void hermitian(double *re, double *im, long n)
+void as_hermitian(double *re, double *im, long n)
 {
     long i, half = n / 2;
     im[0] = 0.0;
@@ -275,7 +276,7 @@ static void fblms_adapt(double *st, const double *fp, double *work)
         er[i] = i < n_taps ? 0.0 : st[e0 + i - n_taps];
         ei[i] = 0.0;
     }
-    fft(er, ei, n, -1);
+    as_fft(er, ei, n, -1);
     for (i = 0; i <= n_taps; i++) {
         double px = xr[i] * xr[i] + xi[i] * xi[i];
         double pe = er[i] * er[i] + ei[i] * ei[i];
@@ -295,8 +296,8 @@ static void fblms_adapt(double *st, const double *fp, double *work)
         er[i] = gr;
         ei[i] = gi;
     }
-    hermitian(er, ei, n);
-    fft(er, ei, n, 1);
+    as_hermitian(er, ei, n);
+    as_fft(er, ei, n, 1);
     for (j = 0; j < n_taps; j++) {
         st[w0 + j] += er[j] / (double)n;
         st[x0 + j] = st[x0 + n_taps + j];
@@ -312,7 +313,7 @@ static void fblms_input_spectrum(const double *st, long n_taps, double *work)
         work[i] = st[x0 + i];
         work[n + i] = 0.0;
     }
-    fft(work, work + n, n, -1);
+    as_fft(work, work + n, n, -1);
 }
 
 static void fblms_shift(double *st, long n_taps)
@@ -384,7 +385,7 @@ static void fblms_push_deferred(double *st, const double *fp, double x, double d
 }
 
 /* design/noise.py: next_uniform (xorshift64*). */
-static double next_uniform(double *state, long i)
+double as_next_uniform(double *state, long i)
 {
     uint64_t s = ((uint64_t)state[i] << 32) | (uint64_t)state[i + 1];
     uint64_t r;
@@ -409,11 +410,11 @@ static double online_step(double *state, const double *params, double error,
     int ok, bad;
     double v, d, y, version;
     state[S_COUNT] += 1.0;
-    ok = error_ok(params, error);
+    ok = as_error_ok(params, error);
     if (!ok) {
-        trip(state, params, lo, hi);
+        as_trip(state, params, lo, hi);
     }
-    v = params[x_off] * (2.0 * next_uniform(state, y_off) - 1.0);
+    v = params[x_off] * (2.0 * as_next_uniform(state, y_off) - 1.0);
     state[y_off + 2] = v;
     d = ok ? error : 0.0;
     fblms_push_deferred(state + f_state, params + x_off + 4, v, d, work);
@@ -438,12 +439,12 @@ static double online_step(double *state, const double *params, double error,
         version = -1.0 - state[S_EVENTS];
     }
     y = narrowband_step(state, params, state, taps0, version, error, frequency_hz, ok);
-    if (weights_bad(state, params, lo, hi)) {
-        trip(state, params, lo, hi);
-        return clip(params, v);
+    if (as_weights_bad(state, params, lo, hi)) {
+        as_trip(state, params, lo, hi);
+        return as_clip(params, v);
     }
     anti_windup(state, params, lo, hi, y + v);
-    return clip(params, y + v);
+    return as_clip(params, y + v);
 }
 
 size_t as_work_length(const double *params)
