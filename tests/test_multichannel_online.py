@@ -12,7 +12,7 @@ from test_multichannel_control import TONES, _base, _run
 from design.controllers import Controller, design_controller, online_mc
 from design.controllers.multichannel import MimoPath, response_matrix
 from fitting.errors import InputError
-from sysid import adaptive
+from sysid import adaptive_multi
 
 N = 6000
 TAIL = slice(N - 1000, N)
@@ -20,10 +20,10 @@ TAIL = slice(N - 1000, N)
 
 def _mfblms_run(s, x, d, mu0, c=0.0):
     n_out, n_in, n_taps = s.shape
-    params = adaptive.mfblms_new_params(n_taps, n_in, n_out, mu0, 0.9, c)
-    state = np.zeros(adaptive.mfblms_state_length(n_taps, n_in, n_out))
+    params = adaptive_multi.mfblms_new_params(n_taps, n_in, n_out, mu0, 0.9, c)
+    state = np.zeros(adaptive_multi.mfblms_state_length(n_taps, n_in, n_out))
     for k in range(x.shape[0]):
-        adaptive.mfblms_push_deferred(state, params, x[k], d[k])
+        adaptive_multi.mfblms_push_deferred(state, params, x[k], d[k])
     return state[4 : 4 + s.size].reshape(s.shape)
 
 
@@ -85,7 +85,7 @@ def test_a_diverged_identification_falls_back_to_the_offline_model(seat):
     controller = design_controller("fxlms-mc-online", s, frequencies_hz=TONES)
     controller.step_multichannel([0.0, 0.0])
     n_taps = s.taps.shape[2]
-    lo = controller.state.size - adaptive.mfblms_state_length(n_taps, 2, 2)
+    lo = controller.state.size - adaptive_multi.mfblms_state_length(n_taps, 2, 2)
     controller.state[lo + 2] = 1.0  # the FBLMS flags divergence
     controller.step_multichannel([0.0, 0.0])
     assert controller.watchdog_events == 1

@@ -1,6 +1,6 @@
 /* activeseat reference runtime (C99), multichannel kinds: fxlms-mc (code 11) and
  * fxlms-mc-online (code 12). Layouts: design/controllers/fxlms_mc_kernel.py, online_mc.py and
- * the multi-input FBLMS of sysid/adaptive.py; the order of every floating-point operation
+ * the multi-input FBLMS of sysid/adaptive_multi.py; the order of every floating-point operation
  * follows the numba kernels. See activeseat_runtime.h. */
 #include "activeseat_runtime.h"
 #include "activeseat_internal.h"
@@ -281,7 +281,7 @@ static void fxlms_mc_step(double *state, const double *params, const double *err
     limit_outputs(state, params, commands_out);
 }
 
-/* sysid/adaptive.py: _mfblms_errors */
+/* sysid/adaptive_multi.py: _mfblms_errors */
 static void mfblms_errors(double *st, long n_taps, long n_in, long n_out)
 {
     long x0 = FB_HEADER + n_out * n_in * n_taps, e0 = x0 + 2 * n_taps * n_in, i, t, j, k;
@@ -308,7 +308,7 @@ static void mfblms_errors(double *st, long n_taps, long n_in, long n_out)
     st[3] = biggest;
 }
 
-/* sysid/adaptive.py: _mfblms_update. work: (2 n_in + 4) * 2L doubles. */
+/* sysid/adaptive_multi.py: _mfblms_update. work: (2 n_in + 4) * 2L doubles. */
 static void mfblms_update(double *st, const double *fp, double *work)
 {
     long n_taps = (long)fp[0], n_in = (long)fp[5], n_out = (long)fp[6], n = 2 * n_taps;
@@ -361,7 +361,7 @@ static void mfblms_update(double *st, const double *fp, double *work)
     st[1] += 1.0;
 }
 
-/* sysid/adaptive.py: mfblms_push_deferred */
+/* sysid/adaptive_multi.py: mfblms_push_deferred */
 static void mfblms_push_deferred(double *st, const double *fp, const double *x,
                                  const double *d, double *work)
 {

@@ -4,7 +4,7 @@ Every actuator j adds its own auxiliary white noise v_j(n), uniform on [-a, a] (
 a^2 / 3, ``aux_noise_variance`` in command unit^2, the same for every actuator), from its own
 xorshift64* generator (:mod:`design.noise`; seeded with the splitmix64 words of
 ``noise_seed + j``, so the noises are uncorrelated). The n_err x n_cmd S_hat is identified while
-the controller cancels by the multi-input FBLMS of :mod:`sysid.adaptive`
+the controller cancels by the multi-input FBLMS of :mod:`sysid.adaptive_multi`
 (``mfblms_push_deferred(x = v(n), d = e(n))``: error i's model error e_i - sum_j S_hat_ij * v_j
 is shared by its paths), and the filtered references and the step rule of
 :mod:`design.controllers.fxlms_mc_kernel` use the current S_hat (refreshed after each block).
@@ -45,7 +45,7 @@ from design.controllers.registry import ControllerKind, register_controller
 from design.noise import next_uniform
 from design.plants.base import noise_seed_words
 from fitting.errors import InputError
-from sysid import adaptive
+from sysid import adaptive_multi
 from sysid.kernel_cache import cached_kernel
 
 CODE = 12  # kernel code of fxlms-mc-online (params[0])
@@ -82,7 +82,7 @@ def online_mc_kernel(state, params, errors, reference, frequency_hz, commands_ou
     for i in range(n_err):
         state[d0 + i] = errors[i] if ok else 0.0
     f_state = d0 + n_err
-    adaptive.mfblms_push_deferred(state[f_state:], params[x_off + 2 : x_off + 9],
+    adaptive_multi.mfblms_push_deferred(state[f_state:], params[x_off + 2 : x_off + 9],
                                   state[v0 : v0 + n_cmd], state[d0 : d0 + n_err])
     taps0 = f_state + FB_HEADER
     bad = state[f_state + 2] != 0.0
@@ -124,14 +124,14 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
     checked = fxlms_mc.validate_mc_narrowband(coefficients, fs_hz, where)
     n_err, n_cmd, n_taps = checked["taps"].shape
     extra = validate_online_mc(coefficients, n_taps, where)
-    f_params = adaptive.mfblms_new_params(n_taps, n_cmd, n_err, extra["fblms_step"],
+    f_params = adaptive_multi.mfblms_new_params(n_taps, n_cmd, n_err, extra["fblms_step"],
                                           extra["fblms_power_forgetting"],
                                           extra["fblms_error_weight"],
                                           extra["fblms_power_floor"])
     seeds = [w for j in range(n_cmd) for w in noise_seed_words(extra["seed"] + j)]
     params = np.array(header_params(CODE, fs_hz, limits) + fxlms_mc.mc_params(checked)
                       + [extra["half_width"], 0.0] + [float(v) for v in f_params] + seeds)
-    f_state = np.zeros(adaptive.mfblms_state_length(n_taps, n_cmd, n_err))
+    f_state = np.zeros(adaptive_multi.mfblms_state_length(n_taps, n_cmd, n_err))
     f_state[FB_HEADER : FB_HEADER + checked["taps"].size] = checked["taps"].ravel()
     state = np.concatenate([fxlms_mc.mc_state(checked), seeds, np.zeros(n_cmd + n_err),
                             f_state])

@@ -1,0 +1,138 @@
+"""On-line identification of a multi-input multi-output FIR path: the FBLMS of
+:mod:`sysid.adaptive` for n_in inputs and n_out outputs (same constants, same block update).
+
+Multi-input multi-output FBLMS (``mfblms_*``: n_in inputs, n_out outputs, a path (i, j) of L
+taps from input j to output i; the on-line identification of an n_err x n_cmd secondary path
+by uncorrelated auxiliary noises, one per actuator)
+    Each output's model error is shared by its paths: e'_i(n) = d_i(n) - sum_j s_hat_ij * x_j(n),
+    and every path (i, j) is updated from it with its own input (the LMS gradient of
+    sum_i e'_i^2: a path's update from d_i - s_hat_ij * x_j alone would treat the other
+    inputs' contributions as unmodelled noise). Normalisation per input and bin:
+    mu_ij,b = mu0 / (P_x,j,b + c P_e,i,b + eps) (with uncorrelated inputs the input correlation
+    is diagonal across inputs, so each path converges like the single-input FBLMS, normalised
+    step mu0 / 2).
+    ``params`` (``MFBLMS_NPARAMS`` = 7): [0] L, [1] mu0, [2] beta, [3] c, [4] eps, [5] n_in,
+    [6] n_out.
+    ``state``: [0] pos, [1] blocks completed, [2] diverged flag, [3] largest |e'| of the last
+    block; [4 : 4 + n_out n_in L] the weights, path (i, j) at 4 + (i n_in + j) L (the layout of
+    an (n_out, n_in, L) taps array); then each input's last 2L samples (input j at
+    X = 4 + n_out n_in L + 2 L j), each output's d / e' of the current block (L each), P_x per
+    input (L + 1 bins each), P_e per output (L + 1 each).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sysid.adaptive import _HEADER, DIVERGED_LEVEL
+from sysid.kernel_cache import cached_kernel
+
+MFBLMS_NPARAMS = 7
+
+
+def mfblms_new_params(taps: int, n_in: int, n_out: int, mu0: float, beta: float = 0.9,
+                      c: float = 0.0, eps: float = 1e-12) -> np.ndarray:
+    """Return the multi-input FBLMS constants [L, mu0, beta, c, eps, n_in, n_out]."""
+    return np.array([float(taps), float(mu0), float(beta), float(c), float(eps), float(n_in),
+                     float(n_out)])
+
+
+def mfblms_state_length(taps: int, n_in: int, n_out: int) -> int:
+    """Length of a multi-input FBLMS state (layout in the module docstring)."""
+    n_taps = int(taps)
+    return (_HEADER + n_out * n_in * n_taps + 2 * n_taps * n_in + n_taps * n_out
+            + (n_taps + 1) * (n_in + n_out))
+
+
+@cached_kernel()
+def mfblms_push_deferred(state, params, x, d):
+    """Push one sample (inputs x (n_in,), outputs d (n_out,)) into the multi-input FBLMS; at
+    the end of a block its model errors are formed and the weights updated."""
+    n_taps = int(params[0])
+    n_in = int(params[5])
+    n_out = int(params[6])
+    x0 = _HEADER + n_out * n_in * n_taps
+    e0 = x0 + 2 * n_taps * n_in
+    pos = int(state[0])
+    for j in range(n_in):
+        state[x0 + 2 * n_taps * j + n_taps + pos] = x[j]
+    for i in range(n_out):
+        state[e0 + n_taps * i + pos] = d[i]
+    pos += 1
+    if pos == n_taps:
+        pos = 0
+        if state[2] == 0.0:
+            _mfblms_errors(state, n_taps, n_in, n_out)
+        if state[2] == 0.0:
+            _mfblms_update(state, params)
+        for j in range(n_in):
+            for k in range(n_taps):
+                state[x0 + 2 * n_taps * j + k] = state[x0 + 2 * n_taps * j + n_taps + k]
+    state[0] = pos
+
+
+@cached_kernel()
+def _mfblms_errors(state, n_taps, n_in, n_out):
+    """e'_i(n) = d_i(n) - sum_j sum_k w_ijk x_j(n - k) over the block (sums in that order)."""
+    x0 = _HEADER + n_out * n_in * n_taps
+    e0 = x0 + 2 * n_taps * n_in
+    biggest = 0.0
+    for i in range(n_out):
+        for t in range(n_taps):
+            y = 0.0
+            for j in range(n_in):
+                w = _HEADER + (i * n_in + j) * n_taps
+                cur = x0 + 2 * n_taps * j + n_taps + t
+                for k in range(n_taps):
+                    y += state[w + k] * state[cur - k]
+            e = state[e0 + n_taps * i + t] - y
+            state[e0 + n_taps * i + t] = e
+            if not abs(e) < DIVERGED_LEVEL:
+                state[2] = 1.0
+            elif abs(e) > biggest:
+                biggest = abs(e)
+    state[3] = biggest
+
+
+@cached_kernel()
+def _mfblms_update(state, params):
+    n_taps = int(params[0])
+    mu0 = params[1]
+    beta = params[2]
+    c = params[3]
+    eps = params[4]
+    n_in = int(params[5])
+    n_out = int(params[6])
+    x0 = _HEADER + n_out * n_in * n_taps
+    e0 = x0 + 2 * n_taps * n_in
+    px0 = e0 + n_taps * n_out
+    pe0 = px0 + (n_taps + 1) * n_in
+    first = state[1] == 0.0
+    spectra = np.empty((n_in, n_taps + 1), dtype=np.complex128)
+    for j in range(n_in):
+        spectra[j] = np.fft.rfft(state[x0 + 2 * n_taps * j : x0 + 2 * n_taps * (j + 1)])
+        for b in range(n_taps + 1):
+            px = spectra[j, b].real ** 2 + spectra[j, b].imag ** 2
+            slot = px0 + (n_taps + 1) * j + b
+            state[slot] = px if first else beta * state[slot] + (1.0 - beta) * px
+    epad = np.zeros(2 * n_taps)
+    for i in range(n_out):
+        epad[n_taps:] = state[e0 + n_taps * i : e0 + n_taps * (i + 1)]
+        big_e = np.fft.rfft(epad)
+        for b in range(n_taps + 1):
+            pe = big_e[b].real ** 2 + big_e[b].imag ** 2
+            slot = pe0 + (n_taps + 1) * i + b
+            state[slot] = pe if first else beta * state[slot] + (1.0 - beta) * pe
+        for j in range(n_in):
+            grad_f = np.empty(n_taps + 1, dtype=np.complex128)
+            for b in range(n_taps + 1):
+                mu_b = mu0 / (state[px0 + (n_taps + 1) * j + b]
+                              + c * state[pe0 + (n_taps + 1) * i + b] + eps)
+                xr = spectra[j, b].real
+                xi = spectra[j, b].imag
+                grad_f[b] = mu_b * (xr - 1j * xi) * big_e[b]
+            grad = np.fft.irfft(grad_f, 2 * n_taps)
+            w = _HEADER + (i * n_in + j) * n_taps
+            for k in range(n_taps):
+                state[w + k] += grad[k]
+    state[1] += 1.0
