@@ -65,6 +65,7 @@ def test_online_mc_keeps_15_db_from_a_wrong_offline_model_and_improves_it(seat):
             db = 20 * np.log10(tone_amplitude(uncontrolled[TAIL, i], f)
                                / tone_amplitude(controlled[TAIL, i], f))
             assert db >= 15.0, (f, i, db)
+            print(f"on-line, {f:g} Hz, error {i}: {db:.1f} dB")
     shat = online_mc.shat_taps(controller)
     before = np.linalg.norm(wrong - s.taps) / np.linalg.norm(s.taps)
     after = np.linalg.norm(shat - s.taps) / np.linalg.norm(s.taps)
