@@ -131,6 +131,9 @@ def run_closed_loop_multichannel(controller, plant, pstate, base, frequency_hz_t
             raise InputError(f"controller {controller.name}: has {counts[0]} errors and "
                              f"{counts[1]} commands, the loop gives {idx.size} errors and plant "
                              f"{plant.name} takes {n_cmd} commands")
+        if ref.shape[1] < controller.reference_count:
+            raise InputError(f"reference: {ref.shape[1]} channels, controller {controller.name} "
+                             f"reads {controller.reference_count}")
         return _loop_multi(controller.kernel, *args)
     return _loop_ganged(controller.kernel, *args)
 

@@ -292,6 +292,7 @@ def c_header(controller: Controller) -> str:
         f"#define AS_WATCHDOG_SHRINK {_c_number(doc['limits']['watchdog_shrink'])}",
         *([f"#define AS_N_ERR {controller.channel_counts[0]}",
            f"#define AS_N_CMD {controller.channel_counts[1]}",
+           f"#define AS_N_REF {controller.reference_count}",
            _channels_comment(controller)]
           if controller.multichannel else []),
         f"#define AS_PARAMS_LEN {controller.params.size}",

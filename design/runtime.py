@@ -122,6 +122,8 @@ class Runtime:
              else np.ascontiguousarray(frequency_hz, dtype=float))
         if f.shape != (n,):
             raise InputError(f"frequency_hz: expected shape ({n},), got {f.shape}")
+        if r.shape[1] < c.reference_count:
+            raise InputError(f"reference: {r.shape[1]} channels for {c.reference_count}")
         out = np.zeros((n, n_cmd))
         _run_multichannel(c.kernel, c.state, c.params, e, r, f, out)
         return out

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.signal
 from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
 
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
@@ -146,3 +147,36 @@ def test_watchdog_and_per_channel_limits(seat):
         controller.step_multichannel([0.1])
     with pytest.raises(InputError, match="step_multichannel"):
         controller.step(0.1)
+
+
+def test_broadband_mc_cancels_random_heave_and_pitch_where_the_ganged_one_leaves_pitch(seat):
+    s, p, plant, _, _ = seat
+    n = 8000
+    rng = np.random.default_rng(3)
+    b, a = scipy.signal.butter(2, [3.0, 30.0], "bandpass", fs=FS)
+    base = np.column_stack([scipy.signal.lfilter(b, a, rng.standard_normal(n)),
+                            0.7 * scipy.signal.lfilter(b, a, rng.standard_normal(n))])
+    base /= base.std()
+    track, tail = np.full(n, np.nan), slice(n - 2000, n)
+
+    def run(controller, on=0):
+        return run_closed_loop_multichannel(controller, plant, plant.new_state(0), base, track,
+                                            base, [0, 1], on)[0][tail]
+
+    controller = design_controller("fxlms-broadband-mc", s, p, filter_taps=32)
+    assert controller.reference_count == 2
+    uncontrolled, controlled = run(controller, on=n + 1), run(controller)
+    mc_db = 20 * np.log10(uncontrolled.std(axis=0) / controlled.std(axis=0))
+    ganged = design_controller("fxlms-broadband",
+                               PathModel("fir", FS, "u", "e", ganged_secondary(s.taps)),
+                               filter_taps=32, mu_bar=0.05)
+    alike = run(ganged)
+    pitch_db = 20 * np.log10(np.std(uncontrolled[:, 0] - uncontrolled[:, 1])
+                             / np.std(alike[:, 0] - alike[:, 1]))
+    heave_db = 20 * np.log10(np.std(uncontrolled[:, 0] + uncontrolled[:, 1])
+                             / np.std(alike[:, 0] + alike[:, 1]))
+    print(f"broadband MC: {mc_db[0]:.1f}/{mc_db[1]:.1f} dB r.m.s.; ganged heave {heave_db:.1f} "
+          f"dB, pitch {pitch_db:.1f} dB")
+    assert np.all(mc_db >= 15.0)
+    assert heave_db >= 15.0 and abs(pitch_db) < 3.0
+    assert controller.watchdog_events == 0

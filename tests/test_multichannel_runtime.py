@@ -36,6 +36,8 @@ def _base_and_frequency(tracking: bool):
 def _controller(kind, s):
     if kind == "fxlms-mc":
         return design_controller(kind, s, harmonics=[1, 2], fundamental_hz=6.0)
+    if kind == "fxlms-broadband-mc":
+        return design_controller(kind, s, reference_count=2, filter_taps=32)
     return design_controller(kind, s, frequencies_hz=[6.0, 12.0], identification_step=0.05)
 
 
@@ -45,17 +47,23 @@ def seat():
     return s, mimo_fir_plant(s.taps, p.taps, noise_rms=1e-3)
 
 
-def _recorded_run(path, plant, tracking):
-    """A closed loop of the loaded controller on the seat: (errors, frequency, commands)."""
+def _recorded_run(path, plant, kind):
+    """A closed loop of the loaded controller on the seat: (errors, references, frequency,
+    commands); the broadband kind reads the base heave and pitch as its references."""
+    tracking = kind == "fxlms-mc"
     base, f = _base_and_frequency(tracking)
+    if kind == "fxlms-broadband-mc":
+        rng = np.random.default_rng(5)
+        base = base + 0.5 * rng.standard_normal(base.shape)
     controller = load_controller(path)
     track = f if tracking else np.full(N, np.nan)
+    reference = base if controller.reference_count else np.zeros((N, 0))
     outputs, commands = run_closed_loop_multichannel(controller, plant, plant.new_state(0), base,
-                                                     track, np.zeros((N, 0)), [0, 1], 0)
-    return outputs, track, commands
+                                                     track, reference, [0, 1], 0)
+    return outputs, reference, track, commands
 
 
-@pytest.mark.parametrize("kind", ["fxlms-mc", "fxlms-mc-online"])
+@pytest.mark.parametrize("kind", ["fxlms-mc", "fxlms-mc-online", "fxlms-broadband-mc"])
 def test_runtime_replays_the_closed_loop_and_c_equals_python(seat, tmp_path, kind):
     s, plant = seat
     path = tmp_path / "CONTROLLER.json"
@@ -63,18 +71,19 @@ def test_runtime_replays_the_closed_loop_and_c_equals_python(seat, tmp_path, kin
     document = json.loads(path.read_text())
     assert document["channels"]["errors"] == ["front", "rear"]
     assert np.shape(document["coefficients"]["secondary_taps"]) == s.taps.shape
-    errors, track, recorded = _recorded_run(path, plant, tracking=kind == "fxlms-mc")
-    assert np.max(np.abs(errors[-500:])) < 0.1 * np.max(np.abs(errors[:500]))  # it cancels
+    errors, ref, track, recorded = _recorded_run(path, plant, kind)
+    reduced = 0.5 if kind == "fxlms-broadband-mc" else 0.1
+    assert np.std(errors[-500:]) < reduced * np.std(errors[:500])  # it cancels
     runtime = Runtime.load(path)
-    np.testing.assert_array_equal(runtime.run(errors, None, track), recorded)
+    np.testing.assert_array_equal(runtime.run(errors, ref, track), recorded)
     runtime.reset()
-    first = [runtime.step_multichannel(e, None, f) for e, f in zip(errors[:50], track[:50],
-                                                                   strict=True)]
+    first = [runtime.step_multichannel(e, r, f) for e, r, f in zip(errors[:50], ref[:50],
+                                                                   track[:50], strict=True)]
     np.testing.assert_array_equal(first, recorded[:50])
     errors[1500, 1] = np.nan  # a sensor drop-out: the watchdog path must agree too
     python = Runtime.load(path)
-    py_commands = python.run(errors, None, track)
-    c_commands, c_events = _c_replay(tmp_path, python.controller, errors, track)
+    py_commands = python.run(errors, ref, track)
+    c_commands, c_events = _c_replay(tmp_path, python.controller, errors, ref, track)
     scale = float(np.max(np.abs(py_commands)))
     assert scale > 0.1
     np.testing.assert_allclose(c_commands, py_commands, rtol=1e-9, atol=1e-9 * scale)
@@ -83,7 +92,7 @@ def test_runtime_replays_the_closed_loop_and_c_equals_python(seat, tmp_path, kin
           f"{np.max(np.abs(c_commands - py_commands)) / scale:.2e}")
 
 
-def _c_replay(folder: Path, controller, errors, track):
+def _c_replay(folder: Path, controller, errors, reference, track):
     if shutil.which("gcc") is None:
         pytest.skip("gcc is not installed")
     (folder / "controller.h").write_text(c_header(controller))
@@ -91,11 +100,12 @@ def _c_replay(folder: Path, controller, errors, track):
     subprocess.run(
         ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", f"-I{C_DIR}", f"-I{folder}",
          str(C_DIR / "replay_mc_main.c"), str(C_DIR / "activeseat_runtime.c"),
-         str(C_DIR / "activeseat_runtime_mc.c"), "-o", str(exe), "-lm"],
+         str(C_DIR / "activeseat_runtime_mc.c"), str(C_DIR / "activeseat_runtime_mc_broadband.c"),
+         "-o", str(exe), "-lm"],
         check=True, capture_output=True, text=True,
     )
-    lines = "".join(" ".join(float(v).hex() for v in (*e, f)) + "\n"
-                    for e, f in zip(errors, track, strict=True))
+    lines = "".join(" ".join(float(v).hex() for v in (*e, *r, f)) + "\n"
+                    for e, r, f in zip(errors, reference, track, strict=True))
     done = subprocess.run([str(exe)], input=lines, check=True, capture_output=True, text=True)
     commands = np.array([[float.fromhex(v) for v in row.split()]
                          for row in done.stdout.splitlines()])

@@ -15,4 +15,8 @@ void as_hermitian(double *re, double *im, long n);
 /* design/noise.py: next_uniform (xorshift64*). */
 double as_next_uniform(double *state, long i);
 
+/* activeseat_runtime_mc_broadband.c: one sample of fxlms-broadband-mc (code 13). */
+void as_broadband_mc_step(double *state, const double *params, const double *errors,
+                          const double *reference, double *commands_out);
+
 #endif /* ACTIVESEAT_INTERNAL_H */

@@ -23,12 +23,12 @@ void as_reset(double *state, const double *state_init, size_t state_len);
 double as_step(double *state, const double *params, double error, double reference,
                double frequency_hz, double *work);
 
-/* Multichannel kinds (fxlms-mc, fxlms-mc-online; activeseat_runtime_mc.c): the channel
- * counts are params[8] (errors) and params[9] (commands), AS_N_ERR and AS_N_CMD in the
- * exported header. Doubles of work space as_step_multichannel needs for these params. */
+/* Multichannel kinds (fxlms-mc, fxlms-mc-online, fxlms-broadband-mc; activeseat_runtime_mc.c
+ * and activeseat_runtime_mc_broadband.c): the channel counts are params[8] (errors) and
+ * params[9] (commands), AS_N_ERR, AS_N_CMD and AS_N_REF (references) in the exported header. Doubles of work space as_step_multichannel needs for these params. */
 size_t as_work_length_multichannel(const double *params);
 
-/* One multichannel sample: errors (n_err), reference (unused by these kinds, may be NULL),
+/* One multichannel sample: errors (n_err), reference (n_ref; may be NULL when n_ref is 0),
  * frequency_hz (measured fundamental, NaN if none); commands_out (n_cmd) receives the limited
  * commands. A kind this runtime does not implement counts a watchdog event and leaves
  * commands_out as it was. */

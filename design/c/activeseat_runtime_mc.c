@@ -1,5 +1,5 @@
 /* activeseat reference runtime (C99), multichannel kinds: fxlms-mc (code 11) and
- * fxlms-mc-online (code 12). Layouts: design/controllers/fxlms_mc_kernel.py, online_mc.py and
+ * fxlms-mc-online (code 12); fxlms-broadband-mc (13) is in activeseat_runtime_mc_broadband.c. Layouts: design/controllers/fxlms_mc_kernel.py, online_mc.py and
  * the multi-input FBLMS of sysid/adaptive_multi.py; the order of every floating-point operation
  * follows the numba kernels. See activeseat_runtime.h. */
 #include "activeseat_runtime.h"
@@ -30,6 +30,7 @@
 #define FB_DIVERGED_LEVEL 1e100
 #define CODE_MC 11
 #define CODE_MC_ONLINE 12
+#define CODE_BROADBAND_MC 13
 
 static const double TWO_PI = 6.283185307179586;
 
@@ -464,7 +465,10 @@ void as_step_multichannel(double *state, const double *params, const double *err
                           double *work)
 {
     long kind = (long)params[P_KIND];
-    (void)reference;
+    if (kind == CODE_BROADBAND_MC) {
+        as_broadband_mc_step(state, params, errors, reference, commands_out);
+        return;
+    }
     if (kind == CODE_MC) {
         fxlms_mc_step(state, params, errors, frequency_hz, commands_out);
         return;

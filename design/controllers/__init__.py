@@ -19,6 +19,7 @@ import numpy as np
 
 from design.controllers import (  # registers the kinds
     broadband,
+    broadband_mc,
     ffpi,
     fxlms,
     fxlms_mc,
@@ -41,9 +42,9 @@ from design.controllers.registry import (
 from fitting.errors import InputError
 
 __all__ = ["CONTROLLER_KINDS", "SCHEMA_VERSION", "Controller", "ControllerKind",
-           "DesignOptions", "broadband", "controller_kernel", "design_controller", "ffpi",
-           "fxlms", "fxlms_mc", "kinds", "lqg", "make_options", "online", "online_mc",
-           "register_controller"]
+           "DesignOptions", "broadband", "broadband_mc", "controller_kernel",
+           "design_controller", "ffpi", "fxlms", "fxlms_mc", "kinds", "lqg", "make_options",
+           "online", "online_mc", "register_controller"]
 
 SCHEMA_VERSION = 1
 

@@ -11,7 +11,8 @@ Every controller keeps its constants in ``params`` and everything it changes in 
     [6] watchdog shrink factor (on an event the weights are multiplied by it: 0 = reset,
     0 < s < 1 = leak), [7] reserved (0).
 Multichannel kinds (``ControllerKind.channels == "multi"``) keep their channel counts at
-    [8] n_err (errors in), [9] n_cmd (commands out).
+    [8] n_err (errors in), [9] n_cmd (commands out), and those that read references
+    (``uses_reference``) [10] n_ref.
 ``state`` header (all kinds), slots 0-1
     [0] watchdog events since the last reset, [1] samples processed since the last reset.
 
@@ -34,7 +35,7 @@ LAYOUT_VERSION = 2
 
 P_KIND, P_VERSION, P_FS, P_UMAX, P_EMAX, P_WMAX, P_SHRINK = 0, 1, 2, 3, 4, 5, 6
 P_HEADER = 8
-P_NERR, P_NCMD = 8, 9
+P_NERR, P_NCMD, P_NREF = 8, 9, 10
 S_EVENTS, S_COUNT = 0, 1
 S_HEADER = 2
 

@@ -14,7 +14,14 @@ import math
 
 import numpy as np
 
-from design.controllers.common import P_NCMD, P_NERR, S_EVENTS, check_limits, finite_number
+from design.controllers.common import (
+    P_NCMD,
+    P_NERR,
+    P_NREF,
+    S_EVENTS,
+    check_limits,
+    finite_number,
+)
 from design.controllers.kernel import BUILTIN_CODES, controller_kernel
 from design.controllers.registry import controller_kind, make_options
 from fitting.errors import InputError
@@ -83,6 +90,13 @@ class Controller:
         return 1, 1
 
     @property
+    def reference_count(self) -> int:
+        """Reference channels a multichannel kind reads (0 if none; single-channel: 1 or 0)."""
+        if self.kind.channels == "multi":
+            return int(self.params[P_NREF]) if self.kind.uses_reference else 0
+        return int(self.kind.uses_reference)
+
+    @property
     def watchdog_events(self) -> int:
         """Watchdog events since the last reset."""
         return int(self.state[S_EVENTS])
@@ -113,6 +127,9 @@ class Controller:
             raise InputError(f"errors: {e.size} values for {n_err} error channels")
         r = (np.zeros(0) if reference is None
              else np.ascontiguousarray(reference, dtype=np.float64).ravel())
+        if r.size < self.reference_count:
+            raise InputError(f"reference: {r.size} values for {self.reference_count} "
+                             "reference channels")
         f = _NAN if frequency_hz is None else float(frequency_hz)
         out = np.zeros(n_cmd)
         self.kernel(self.state, self.params, e, r, f, out)
