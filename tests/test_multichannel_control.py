@@ -180,3 +180,30 @@ def test_broadband_mc_cancels_random_heave_and_pitch_where_the_ganged_one_leaves
     assert np.all(mc_db >= 15.0)
     assert heave_db >= 15.0 and abs(pitch_db) < 3.0
     assert controller.watchdog_events == 0
+
+
+def test_the_newton_rule_converges_the_pitch_mode_at_the_time_constant(seat):
+    """Pitch combination (front - rear) after 1.0-1.5 s: the newton rule at tau, the normalised
+    rule at its slow mode's time constant (the design notes' prediction, within 3 dB)."""
+    s, _, plant, base, uncontrolled = seat
+    window = slice(1000, 1500)
+    centre_s = 1.25
+
+    def pitch_db(y, f):
+        return 20 * np.log10(tone_amplitude(uncontrolled[window, 0] - uncontrolled[window, 1], f)
+                             / tone_amplitude(y[window, 0] - y[window, 1], f))
+
+    for rule in ("newton", "normalised"):
+        controller = design_controller("fxlms-mc", s, frequencies_hz=TONES, step_rule=rule)
+        controlled, _ = _run(controller, plant, base)
+        for f, taus in zip(TONES, controller.config["design"]["mode_time_constants_s"],
+                           strict=True):
+            predicted = 20 * np.log10(np.e) * centre_s / max(taus)
+            measured = pitch_db(controlled, f)
+            print(f"{rule} {f:g} Hz: pitch -{measured:.1f} dB at 1.25 s (slow mode tau "
+                  f"{max(taus):.2f} s: -{predicted:.1f} dB)")
+            assert measured >= predicted - 3.0
+            if rule == "newton":
+                assert measured >= 30.0
+            else:
+                assert measured <= predicted + 3.0 and measured < 15.0
