@@ -146,3 +146,19 @@ def load_controller_from(document, folder):
     path = folder / "GOOD.json"
     path.write_text(json.dumps(document))
     return load_controller(path)
+
+
+def test_c_header_and_mat_carry_the_channels(seat, tmp_path):
+    import scipy.io
+
+    from design.export import export
+
+    controller = _controller("fxlms-mc-online", seat[0])
+    header = c_header(controller)
+    assert "#define AS_N_ERR 2" in header and "#define AS_N_CMD 2" in header
+    assert "#define AS_N_REF 0" in header
+    assert "errors: front, rear; commands: actuator_front, actuator_rear" in header
+    export(controller, "mat", tmp_path / "c.mat")
+    mat = scipy.io.loadmat(tmp_path / "c.mat")
+    np.testing.assert_array_equal(mat["coef_secondary_taps"].ravel(), seat[0].taps.ravel())
+    np.testing.assert_array_equal(mat["params"].ravel(), controller.params)
