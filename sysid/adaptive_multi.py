@@ -23,8 +23,10 @@ by uncorrelated auxiliary noises, one per actuator)
 from __future__ import annotations
 
 import numpy as np
+import scipy.signal
 
-from sysid.adaptive import _HEADER, DIVERGED_LEVEL
+from fitting.errors import InputError
+from sysid.adaptive import _HEADER, DIVERGED_LEVEL, AdaptiveResult
 from sysid.kernel_cache import cached_kernel
 
 MFBLMS_NPARAMS = 7
@@ -136,3 +138,50 @@ def _mfblms_update(state, params):
             for k in range(n_taps):
                 state[w + k] += grad[k]
     state[1] += 1.0
+
+
+@cached_kernel()
+def mfblms_run(state, params, x, d):
+    """Push whole (n, n_in) inputs and (n, n_out) outputs through ``mfblms_push_deferred``."""
+    for n in range(x.shape[0]):
+        mfblms_push_deferred(state, params, x[n], d[n])
+
+
+def _record(values, name: str) -> np.ndarray:
+    array = np.ascontiguousarray(values, dtype=float)
+    if array.ndim != 2 or array.shape[0] == 0 or array.shape[1] == 0:
+        raise InputError(f"{name}: expected an (n, channels) array, got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise InputError(f"{name}: contains NaN or infinity")
+    return array
+
+
+def mfblms_identify(x, d, taps: int, mu0: float = 0.1, beta: float = 0.9, c: float = 0.0,
+                    eps: float = 1e-12) -> AdaptiveResult:
+    """Identify an n_out x n_in FIR path by the multi-input FBLMS over a whole record.
+
+    ``x`` (n, n_in) the inputs (uncorrelated white commands, e.g. one noise per actuator),
+    ``d`` (n, n_out) the outputs. Returns taps (n_out, n_in, L) and the in-sample model error
+    d - S_hat * x (n, n_out) of the final taps. Raises InputError on bad records or if the
+    identification diverges (the model error larger than ten times the outputs).
+    """
+    x = _record(x, "x")
+    d = _record(d, "d")
+    if x.shape[0] != d.shape[0]:
+        raise InputError(f"d: has {d.shape[0]} samples, x has {x.shape[0]}")
+    if isinstance(taps, bool) or not isinstance(taps, int) or not 2 <= taps <= x.shape[0] // 2:
+        raise InputError(f"taps: must be an integer in [2, n/2], got {taps!r}")
+    for j in range(x.shape[1]):
+        if not np.any(x[:, j]):
+            raise InputError(f"x: input {j} is all zero")
+    n_in, n_out = x.shape[1], d.shape[1]
+    params = mfblms_new_params(taps, n_in, n_out, mu0, beta, c, eps)
+    state = np.zeros(mfblms_state_length(taps, n_in, n_out))
+    mfblms_run(state, params, x, d)
+    w = state[_HEADER : _HEADER + n_out * n_in * taps].reshape(n_out, n_in, taps).copy()
+    error = d - np.stack([sum(scipy.signal.lfilter(w[i, j], [1.0], x[:, j]) for j in range(n_in))
+                          for i in range(n_out)], axis=1)
+    if (state[2] != 0.0 or not np.all(np.isfinite(w))
+            or np.sqrt(np.mean(error**2)) > 10.0 * (np.sqrt(np.mean(d**2)) + 1e-300)):
+        raise InputError(f"mfblms: step size mu0={mu0:g} diverges (the modelling error blew up)")
+    return AdaptiveResult("mfblms", w, error, params)

@@ -41,6 +41,14 @@ def test_multi_input_fblms_identifies_each_path_from_the_shared_model_error():
                        for i in range(2)], axis=1)
     w_same = _mfblms_run(s, same, d_same, mu0=0.1)
     assert np.linalg.norm(w_same - s) / np.linalg.norm(s) > 0.3
+    result = adaptive_multi.mfblms_identify(x, d + 0.01 * rng.standard_normal(d.shape), 16)
+    assert result.taps.shape == (2, 2, 16)
+    assert np.linalg.norm(result.taps - s) / np.linalg.norm(s) < 0.02
+    assert 0.005 < np.std(result.error) < 0.02  # the added output noise is what is left
+    with pytest.raises(InputError, match="diverges"):
+        adaptive_multi.mfblms_identify(x, d, 16, mu0=50.0)
+    with pytest.raises(InputError, match="input 1 is all zero"):
+        adaptive_multi.mfblms_identify(np.column_stack([x[:, 0], 0 * x[:, 0]]), d, 16)
 
 
 @pytest.fixture(scope="module")
