@@ -9,7 +9,7 @@ import scipy.signal
 from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
 from test_multichannel_control import TONES, _base, _run
 
-from design.controllers import Controller, design_controller, online_mc
+from design.controllers import Controller, design_controller, multichannel, online_mc
 from design.controllers.multichannel import MimoPath, response_matrix
 from fitting.errors import InputError
 from sysid import adaptive_multi
@@ -110,3 +110,28 @@ def test_online_block_is_checked(seat):
     del document["coefficients"]["online"]
     with pytest.raises(InputError, match="online: is missing"):
         Controller(document)
+
+
+def test_identified_off_line_then_designed_on_the_estimate(seat):
+    """Two uncorrelated white command recordings -> S_hat (mfblms_identify) -> fxlms-mc on
+    S_hat, checked against the true S (eigenvalues of S_hat^H S) and run on the seat."""
+    s, plant, base, uncontrolled = seat
+    rng = np.random.default_rng(11)
+    commands = rng.standard_normal((4000, 2))
+    state, y, errors = plant.new_state(1), np.zeros(2), np.zeros((4000, 2))
+    for k in range(4000):
+        errors[k] = y
+        plant.kernel(state, plant.params, np.zeros(2), commands[k], y)
+    shat = adaptive_multi.mfblms_identify(commands, errors, s.taps.shape[2]).taps
+    relative = np.linalg.norm(shat - s.taps) / np.linalg.norm(s.taps)
+    print(f"identified S_hat: relative tap error {relative:.4f} (4 s, mu0 = 0.1)")
+    assert relative < 0.05
+    report = multichannel.stability_report(shat, s.taps, FS, TONES, np.full(3, 0.008), "newton")
+    assert report["stable"]
+    controller = design_controller("fxlms-mc", MimoPath(FS, shat, s.inputs, s.outputs),
+                                   frequencies_hz=TONES)
+    controlled, _ = _run(controller, plant, base)
+    for f in TONES:
+        for i in range(2):
+            assert 20 * np.log10(tone_amplitude(uncontrolled[TAIL, i], f)
+                                 / tone_amplitude(controlled[TAIL, i], f)) >= 20.0
