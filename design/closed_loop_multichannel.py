@@ -122,10 +122,9 @@ def run_closed_loop_multichannel(controller, plant, pstate, base, frequency_hz_t
     if idx.size == 0 or np.any(idx < 0) or np.any(idx >= n_sensors):
         raise InputError(f"error_indices: {idx.tolist()} must name sensors 0..{n_sensors - 1}")
     n_cmd = len(plant.command_names)
-    channels = getattr(controller.kind, "channels", "single")
     args = (controller.state, controller.params, plant.kernel, pstate, plant.params, base, freq,
             ref, idx, int(switch_on_index), n_sensors, n_cmd)
-    if channels == "multi":
+    if controller.multichannel:
         counts = controller.channel_counts
         if counts != (idx.size, n_cmd):
             raise InputError(f"controller {controller.name}: has {counts[0]} errors and "
