@@ -47,6 +47,9 @@ FBLMS (eq. 7.31-7.35, constrained, overlap-save with 50 % overlap, block length 
     block delay; only the adaptation uses the FFTs. ``fblms_push_deferred`` (same layout, same
     numbers) skips the per-sample output: it keeps d(n) in the error slots and forms the whole
     block's errors at the block end (for callers that need only the weights).
+
+The multi-input multi-output FBLMS (the same algorithm for an n_out x n_in path, sharing each
+output's model error) is in :mod:`sysid.adaptive_multi`.
 """
 
 from __future__ import annotations

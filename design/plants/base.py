@@ -91,8 +91,10 @@ class Plant:
         for the drive power model; () when the plant has no actuators in its state.
     drive_power : the actuators' drive power model (:mod:`design.power`); None: none.
     description : JSON-able facts for records and reports.
-    command_names : the command channels, in the kernel's order (one: a single-channel plant).
-    base_names : the base-motion channels, in the kernel's order (one: a single-channel plant).
+    command_names : the commands, in the kernel's order (one: a single-channel plant).
+    base_names : the base inputs, in the kernel's order (one: a single-channel plant). A plant
+        with more than one of either is multichannel: its kernel takes arrays,
+        ``kernel(pstate, pparams, base (n_base,), commands (n_cmd,), outputs_out)``.
     """
 
     name: str
@@ -122,7 +124,7 @@ class Plant:
 
     @property
     def multichannel(self) -> bool:
-        """True when the plant has more than one command or base channel."""
+        """True when the plant has more than one command or base input (array kernel)."""
         return len(self.command_names) > 1 or len(self.base_names) > 1
 
     def new_state(self, seed: int = 0) -> np.ndarray:
