@@ -87,19 +87,20 @@ def _benchmark(args: argparse.Namespace) -> int:
     names = benchmark.suite_names() if args.scenario == "all" else (args.scenario,)
     scenarios = [benchmark.with_realism(benchmark.resolve_scenario(s, args.plant), args.twin)
                  for s in names]
-    controllers = benchmark.controller_names() if args.controller == "all" else (args.controller,)
-    for c in controllers:
-        benchmark.check_controller(c)
+    if args.controller != "all":
+        benchmark.check_controller(args.controller)
+    controllers = {s.name: benchmark.controllers_for(s) if args.controller == "all"
+                   else (args.controller,) for s in scenarios}
     # every input problem (files, rates, targets, designs) before anything is written
     designed = {}
     for s in scenarios:
         base = base_signal(s, args.seed, benchmark.scenario_plant(s).fs_hz).base_m_s2
-        for c in controllers:
+        for c in controllers[s.name]:
             designed[s.name, c] = benchmark.design_for(s, c, args.seed, float(np.std(base)))
     records = []
-    with tqdm(total=len(scenarios) * len(controllers), file=sys.stderr) as bar:
+    with tqdm(total=len(designed), file=sys.stderr) as bar:
         for s in scenarios:
-            for c in controllers:
+            for c in controllers[s.name]:
                 bar.set_description(f"{s.name} {c}")
                 data = benchmark.simulate_run(s, c, args.seed, controller=designed[s.name, c])
                 records.append(data.record)

@@ -225,8 +225,9 @@ def run_benchmark_stage(out_dir: str | Path, quick: bool = False, seed: int = 0)
     t0 = time.perf_counter()
     out = Path(out_dir) / "benchmark"
     scenarios = QUICK_SCENARIOS if quick else benchmark.suite_names()
-    controllers = SHIPPED_CONTROLLERS if quick else benchmark.controller_names()
-    pairs = [(s, c) for s in scenarios for c in controllers]
+    pairs = [(s, c) for s in scenarios
+             for c in (SHIPPED_CONTROLLERS if quick
+                       else benchmark.controllers_for(benchmark.resolve_scenario(s)))]
     records, plots = [], {}
     with tqdm(pairs, desc="benchmark", unit="run", leave=False) as bar:
         for scenario, controller in bar:

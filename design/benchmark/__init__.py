@@ -6,6 +6,7 @@ from design.benchmark.harness import (
     RunData,
     check_controller,
     controller_names,
+    controllers_for,
     design_for,
     resolve_scenario,
     run,
@@ -19,6 +20,6 @@ from design.benchmark.harness import (
 )
 from design.benchmark.table import format_table
 
-__all__ = ["RunData", "check_controller", "controller_names", "design_for", "format_table",
-           "resolve_scenario", "run", "run_suite", "scenario_paths", "scenario_plant",
-           "simulate_run", "suite_names", "uncontrolled", "with_realism"]
+__all__ = ["RunData", "check_controller", "controller_names", "controllers_for", "design_for",
+           "format_table", "resolve_scenario", "run", "run_suite", "scenario_paths",
+           "scenario_plant", "simulate_run", "suite_names", "uncontrolled", "with_realism"]

@@ -43,6 +43,25 @@ def controller_names() -> tuple[str, ...]:
                         if kind.channels == "single"))
 
 
+def controllers_for(scenario: Scenario) -> tuple[str, ...]:
+    """The controllers the benchmark's ``all`` runs on ``scenario``: every single-channel kind
+    on a single-channel plant; on a multichannel plant the multichannel kinds that apply and
+    the ganged comparison (:func:`design.benchmark.multichannel.multichannel_controllers`)."""
+    if scenario_plant(scenario).multichannel:
+        from design.benchmark.multichannel import multichannel_controllers
+
+        return multichannel_controllers(scenario)
+    return controller_names()
+
+
+def _check_channels(scenario: Scenario, controller: str) -> None:
+    """A multichannel kind on a single-channel plant is refused (one line)."""
+    if (controller_kind(controller).channels == "multi"
+            and not scenario_plant(scenario).multichannel):
+        raise InputError(f"controller {controller}: a multichannel kind, but scenario "
+                         f"{scenario.name}'s plant {scenario.plant} is single-channel")
+
+
 def check_controller(name: str) -> str:
     """Validate a controller name (one-line InputError listing the known ones)."""
     if name not in CONTROLLER_KINDS:
@@ -181,6 +200,11 @@ def design_for(scenario: str | Scenario, controller: str, seed: int, base_rms: f
     """Design ``controller`` for ``scenario`` by its default rules on the identified paths;
     ``overrides`` replace fields of the kind's options (e.g. ``{"step_size": 1e-3}``)."""
     scenario = resolve_scenario(scenario)
+    _check_channels(scenario, controller)
+    if scenario_plant(scenario).multichannel:
+        from design.benchmark.multichannel import design_multichannel
+
+        return design_multichannel(scenario, controller, int(seed), base_rms, overrides)
     kind = controller_kind(controller)
     secondary, primary, _ = scenario_paths(scenario, int(seed))
     options = kind.benchmark_options(scenario, scenario_plant(scenario), float(base_rms))
@@ -189,9 +213,12 @@ def design_for(scenario: str | Scenario, controller: str, seed: int, base_rms: f
     return design_controller(controller, secondary, primary, options)
 
 
+TWIN_PLANTS = ("rig-twin", "rig-twin-pitch")   # the plants with a ``realism`` option
+
+
 def with_realism(scenario: Scenario, realism: str | None) -> Scenario:
     """The scenario on the rig twin of ``realism`` ("validated", "ideal"; None: unchanged)."""
-    if realism is None or scenario.plant != "rig-twin":
+    if realism is None or scenario.plant not in TWIN_PLANTS:
         return scenario
     return dataclasses.replace(scenario, plant_options={**scenario.plant_options,
                                                         "realism": realism})
@@ -231,8 +258,16 @@ def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
     t0 = time.perf_counter()
     scenario = resolve_scenario(scenario)
     check_controller(controller_name)
+    _check_channels(scenario, controller_name)
     seed = _check_seed(seed)
     plant = scenario_plant(scenario)
+    if plant.multichannel:
+        if secondary_error is not None:
+            raise InputError(f"scenario {scenario.name}: secondary-path errors (robustness) are "
+                             "not available on a multichannel plant")
+        from design.benchmark.multichannel import simulate_run_multichannel
+
+        return simulate_run_multichannel(scenario, controller_name, seed, controller)
     fs = plant.fs_hz
     exc = base_signal(scenario, seed, fs)
     base = table_base(plant, scenario, seed)
