@@ -285,6 +285,43 @@ def _pareto_section(pareto: dict) -> Section:
     return section
 
 
+BOUNCE_PITCH = "rig-bounce-pitch"
+
+
+def _bounce_pitch_section(bench: dict) -> Section:
+    """Heave and pitch of the pan centre per target: the 2x2 FXLMS (off-line and on-line S_hat)
+    against the single-channel FXLMS driving both actuators alike."""
+    section = Section("Bounce and pitch with both actuators (multichannel)")
+    records = [r for r in bench["records"] if r["scenario"] == BOUNCE_PITCH]
+    if not records:
+        section.paragraphs.append(f"{BOUNCE_PITCH} was not run (a --quick run skips it).")
+        return section
+    section.paragraphs.append(
+        "rig-twin-pitch (validated twin, the pan in heave and pitch, front and rear actuators, "
+        "the table in heave and pitch): attenuation of the pan centre's heave and pitch at each "
+        "target (lock-in and the thesis's spectral-peak measure). Judged: the 2x2 FXLMS >= 20 dB "
+        "in heave and pitch at every target, the on-line 2x2 >= 15 dB, and the ganged "
+        "single-channel FXLMS leaving the pitch within 3 dB of uncontrolled.")
+    rows = []
+    for r in records:
+        for dof in ("seat_pan_heave", "seat_pan_pitch"):
+            for f, value in r["attenuation_db"][dof].items():
+                if r["ganged"]:
+                    need = "pitch within 3 dB" if dof.endswith("pitch") else "-"
+                    holds = abs(value) <= 3.0 if dof.endswith("pitch") else None
+                else:
+                    bound = 15.0 if "online" in r["controller"] else 20.0
+                    need, holds = f">= {bound:g} dB", value >= bound
+                rows.append({"controller": r["controller"] + (" (ganged)" if r["ganged"] else ""),
+                             "dof": dof.removeprefix("seat_pan_"), "target Hz": f,
+                             "attenuation dB": round(value, 1),
+                             "peak drop dB": round(r["attenuation_peak_db"][dof][f], 1),
+                             "judged": need,
+                             "holds": "-" if holds is None else ("yes" if holds else "NO")})
+    section.tables.append(("Heave and pitch per target", pd.DataFrame(rows)))
+    return section
+
+
 def _fmt_db(value) -> str:
     return "-" if value is None else f"{value:.1f} dB"
 
@@ -428,6 +465,7 @@ def report_sections(results: dict) -> list[Section]:
         _design_section(results["design"]),
         _prediction_section(results["design"]),
         _benchmark_section(results["benchmark"]),
+        _bounce_pitch_section(results["benchmark"]),
         _reproduction_section(results["reproduction"]),
         _sweep_section(results["sweep"]),
         _pareto_section(results["pareto"]),
