@@ -272,6 +272,11 @@ def run_sweep_stage(out_dir: str | Path, quick: bool = False) -> dict:
 PARETO_SWEEP = "sweeps/effort-pareto.toml"
 
 
+def _json_rows(table) -> list[dict]:
+    """A DataFrame's rows as dicts with missing values as None (JSON null, not NaN)."""
+    return table.astype(object).where(table.notna(), None).to_dict(orient="records")
+
+
 def run_pareto_stage(out_dir: str | Path, quick: bool = False) -> dict:
     """The effort-weight sweep (fxlms, lqg on the validated twin at 6 Hz, Dask) and its Pareto
     fronts of attenuation against electrical power (about 25 s; ``quick``: not run)."""
@@ -290,8 +295,8 @@ def run_pareto_stage(out_dir: str | Path, quick: bool = False) -> dict:
     report = pareto_report(out, out / "plots")
     return {"run": True, "spec": str(spec), "results": str(out / "results"),
             "cases": outcome.cases, "failed": outcome.failed,
-            "points": report.points.to_dict(orient="records"),
-            "shares": report.share_table().to_dict(orient="records"),
+            "points": _json_rows(report.points),
+            "shares": _json_rows(report.share_table()),
             "plots": [str(p) for p in report.plots],
             "wall_s": round(time.perf_counter() - t0, 2)}
 
