@@ -4,7 +4,8 @@ Order within sample n, as in :mod:`design.closed_loop`: the sensors y(n) are rea
 controller (from ``switch_on_index`` on) turns the error sensors y_e(n) (``error_indices``), the
 reference r(n) (n_ref,) and the measured frequency f(n) into the commands u(n) (n_cmd,), then
 the plant advances over [n, n+1) with the base inputs b(n) (n_base,) and u(n) and returns
-y(n+1).
+y(n+1). :func:`run_closed_loop_multichannel_probed` also stores chosen plant states at every
+sample (each actuator's force and stroke velocity, for the drive power model).
 
 A controller kind with ``channels == "multi"`` runs its array kernel
 ``kernel(state, params, errors, reference, frequency_hz, commands_out)``. A single-channel kind
@@ -31,16 +32,20 @@ from fitting.errors import InputError
 
 @numba.njit
 def _loop_multi(ctrl_kernel, cstate, cparams, plant_kernel, pstate, pparams, base,
-                frequency_hz_track, reference, error_indices, switch_on_index, n_sensors, n_cmd):
+                frequency_hz_track, reference, error_indices, switch_on_index, n_sensors, n_cmd,
+                probe):
     n = base.shape[0]
     outputs = np.zeros((n, n_sensors))
     commands = np.zeros((n, n_cmd))
+    probed = np.zeros((n, probe.size))
     y = np.zeros(n_sensors)
     e = np.zeros(error_indices.size)
     u = np.zeros(n_cmd)
     for k in range(n):
         for c in range(n_sensors):
             outputs[k, c] = y[c]
+        for j in range(probe.size):
+            probed[k, j] = pstate[probe[j]]
         if k >= switch_on_index:
             for i in range(error_indices.size):
                 e[i] = y[error_indices[i]]
@@ -48,20 +53,24 @@ def _loop_multi(ctrl_kernel, cstate, cparams, plant_kernel, pstate, pparams, bas
         for j in range(n_cmd):
             commands[k, j] = u[j]
         plant_kernel(pstate, pparams, base[k], u, y)
-    return outputs, commands
+    return outputs, commands, probed
 
 
 @numba.njit
 def _loop_ganged(ctrl_kernel, cstate, cparams, plant_kernel, pstate, pparams, base,
-                 frequency_hz_track, reference, error_indices, switch_on_index, n_sensors, n_cmd):
+                 frequency_hz_track, reference, error_indices, switch_on_index, n_sensors, n_cmd,
+                 probe):
     n = base.shape[0]
     outputs = np.zeros((n, n_sensors))
     commands = np.zeros((n, n_cmd))
+    probed = np.zeros((n, probe.size))
     y = np.zeros(n_sensors)
     u = np.zeros(n_cmd)
     for k in range(n):
         for c in range(n_sensors):
             outputs[k, c] = y[c]
+        for j in range(probe.size):
+            probed[k, j] = pstate[probe[j]]
         if k >= switch_on_index:
             e = 0.0
             for i in range(error_indices.size):
@@ -74,7 +83,7 @@ def _loop_ganged(ctrl_kernel, cstate, cparams, plant_kernel, pstate, pparams, ba
         for j in range(n_cmd):
             commands[k, j] = u[j]
         plant_kernel(pstate, pparams, base[k], u, y)
-    return outputs, commands
+    return outputs, commands, probed
 
 
 def _as_2d(values, n: int, name: str) -> np.ndarray:
@@ -106,6 +115,19 @@ def run_closed_loop_multichannel(controller, plant, pstate, base, frequency_hz_t
     -------
     outputs (n, n_sensors) with row k the sensors at sample k, commands (n, n_cmd).
     """
+    return run_closed_loop_multichannel_probed(controller, plant, pstate, base,
+                                               frequency_hz_track, reference, error_indices,
+                                               switch_on_index, ())[:2]
+
+
+def run_closed_loop_multichannel_probed(controller, plant, pstate, base, frequency_hz_track,
+                                        reference, error_indices, switch_on_index, probe):
+    """:func:`run_closed_loop_multichannel` that also stores plant states, as
+    :func:`design.closed_loop.run_closed_loop_probed` does: (outputs, commands, probed) with
+    ``probed[k, j]`` = ``pstate[probe[j]]`` at sample k (the state the sensors of row k are read
+    from; e.g. :func:`design.power.actuator_probe` of ``Plant.actuator_states``). Stores only:
+    outputs and commands are exactly those of :func:`run_closed_loop_multichannel`.
+    """
     if not plant.multichannel:
         raise InputError(f"plant {plant.name}: is single-channel (use design.closed_loop)")
     n = int(np.shape(base)[0]) if np.ndim(base) else 0
@@ -122,8 +144,11 @@ def run_closed_loop_multichannel(controller, plant, pstate, base, frequency_hz_t
     if idx.size == 0 or np.any(idx < 0) or np.any(idx >= n_sensors):
         raise InputError(f"error_indices: {idx.tolist()} must name sensors 0..{n_sensors - 1}")
     n_cmd = len(plant.command_names)
+    probe = np.ascontiguousarray(probe, dtype=np.int64).reshape(-1)
+    if np.any(probe < 0) or np.any(probe >= pstate.size):
+        raise InputError(f"closed loop: probed state indices must lie in 0..{pstate.size - 1}")
     args = (controller.state, controller.params, plant.kernel, pstate, plant.params, base, freq,
-            ref, idx, int(switch_on_index), n_sensors, n_cmd)
+            ref, idx, int(switch_on_index), n_sensors, n_cmd, probe)
     if controller.multichannel:
         counts = controller.channel_counts
         if counts != (idx.size, n_cmd):

@@ -14,7 +14,9 @@ controller of the thesis drives the rig's two), designed on the path it sees
 ``error_sensor`` (the pan centre's heave) as its error. The record has the single-channel
 record's fields (:func:`.record.build_record`) for every sensor, the derived
 ``seat_pan_heave`` and ``seat_pan_pitch`` included, plus ``error_sensors``, ``command_names``,
-``ganged`` and the command peak and r.m.s. per channel.
+``ganged``, the command peak and r.m.s. per channel, and the electrical power of the drives
+(:func:`.record.power_results` on each actuator's own force and stroke velocity, summed over
+the actuators).
 """
 
 from __future__ import annotations
@@ -32,11 +34,12 @@ from design.benchmark.harness import (
     scenario_plant,
 )
 from design.benchmark.identification import identify_multichannel_paths
-from design.benchmark.record import build_record
-from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
+from design.benchmark.record import build_record, power_results
+from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel_probed
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
 from design.controllers.multichannel import MimoPath
 from design.plants.table import actual_base_multichannel
+from design.power import actuator_probe
 from design.scenarios import Scenario, base_signal, base_signal_multichannel
 from fitting.errors import InputError
 from sysid.paths import PathModel
@@ -164,12 +167,13 @@ def simulate_run_multichannel(scenario: Scenario, controller_name: str, seed: in
     errors = scenario.error_sensors if multi else (scenario.error_sensor,)
     switch_on = round(scenario.switch_on_s * fs)
     pstate = plant.new_state(seed)
-    on, commands = run_closed_loop_multichannel(
+    on, commands, probed = run_closed_loop_multichannel_probed(
         ctrl, plant, pstate, base, exc.fundamental_hz, _reference(plant, base, seed),
-        [plant.sensor_index(s) for s in errors], switch_on)
+        [plant.sensor_index(s) for s in errors], switch_on, actuator_probe(plant.actuator_states))
     off = uncontrolled_multichannel(scenario, seed)
     record = build_record(scenario, controller_name, seed, plant, exc, off, on, commands,
                           plant.counters(pstate), ctrl, switch_on)
+    record.update(power_results(scenario, plant, exc, probed, switch_on))
     after = commands[switch_on:]
     record.update({
         "error_sensors": list(errors),

@@ -2,8 +2,9 @@
 
 :func:`rig_twin_pitch` builds a multichannel :class:`Plant` (commands ``command_front``,
 ``command_rear``; base ``base_heave`` m/s^2, ``base_pitch`` rad/s^2) from ``rig_twin.toml``
-(everything the heave-only twin has, with its sources) and ``bounce_pitch.toml`` (the geometry
-and the pitch inertia, each value assumed with its reason). Kernel and layouts:
+(everything the heave-only twin has, with its sources, the drives' power model of its
+``[power]`` included) and ``bounce_pitch.toml`` (the geometry and the pitch inertia, each value
+assumed with its reason). Kernel and layouts:
 :mod:`design.plants.bounce_pitch_kernel`. :func:`heave_pitch` turns the two edge accelerometers
 into the pan centre's heave and pitch (the kernel's derived sensors ``seat_pan_heave``,
 ``seat_pan_pitch`` are exactly that).
@@ -25,6 +26,7 @@ from design.plants.bounce_pitch_kernel import (
     BP_HEAVE_W,
     BP_PITCH_W,
     BP_X,
+    BX_VSTROKE,
     N_INPUTS,
     SENSORS,
     bounce_pitch_kernel,
@@ -64,6 +66,7 @@ from design.plants.rig_twin_kernel import (
     RX_STOP,
 )
 from design.plants.table import table_parameters
+from design.power import drive_power
 from fitting.errors import InputError
 
 BOUNCE_PITCH_TOML = Path(__file__).with_name("bounce_pitch.toml")
@@ -338,6 +341,11 @@ def rig_twin_pitch(
         table=table,
         noise_state_index=misc + RX_RNG,
         counter_index={"saturated_samples": misc + RX_SAT, "end_stop_samples": misc + RX_STOP},
+        # each actuator: its own force state x[m - 2 + k] (all of it) and the stroke velocity
+        # z' + x_a theta' the kernel keeps for it; the drives of the rig twin's [power]
+        actuator_states=tuple((4 + 2 * n + k, misc + BX_VSTROKE + k, 1.0)
+                              for k in range(len(COMMAND_NAMES))),
+        drive_power=drive_power(cfg["power"], "rig_twin.toml [power]"),
         description={
             "occupant": "empty" if empty else occ.name,
             "occupant_mass_kg": 0.0 if empty else schedule[0] * occ.total_mass_kg,

@@ -12,10 +12,13 @@ dead zone of half the rig twin's, which is for both actuators together); end sto
 actuator's position; the guide friction of the validated twin at x_g (the rear sliders); the
 occupant (heave only) at x_o, in relative coordinates r = z_body - z_base(x_o). The linear part
 is sampled exactly (ZOH) with the non-linear force and moment held over a step, as in the rig
-twin. Sensors (absolute vertical accelerations through the anti-aliasing filter, noise and
-quantisation): the pan's front and rear edge (x_pf, x_pr), pelvis, shoulder, head; then the pan
-centre's heave (m/s^2) and pitch (rad/s^2) computed from the two measured edge signals
-(:func:`design.plants.bounce_pitch.heave_pitch`). Output order: :data:`SENSORS`.
+twin. The bookkeeping block keeps each actuator's stroke velocity z' + x_a theta' (m/s, the pan
+relative to the base at x_a, positive upward like the force) for the drive power model
+(``Plant.actuator_states``). Sensors (absolute vertical accelerations through the
+anti-aliasing filter, noise and quantisation): the pan's front and rear edge (x_pf, x_pr),
+pelvis, shoulder, head; then the pan centre's heave (m/s^2) and pitch (rad/s^2) computed from
+the two measured edge signals (:func:`design.plants.bounce_pitch.heave_pitch`). Output order:
+:data:`SENSORS`.
 
 The drive input (D/A, gain, force noise) is the rig twin's own function
 (:func:`design.plants.rig_twin_kernel._drive_input`): for it, the parameter head repeats the rig
@@ -78,8 +81,11 @@ XS_VTH = 3
 XS_BODY = 4
 N_INPUTS = 6
 # bookkeeping (offsets from the block's start): RX_UPREV (front command waiting in the
-# converter), RX_COUNT, RX_SAT, RX_STOP, RX_RNG, RX_WG as in the rig twin; slots 4-11 (the rig
-# twin's filter states) are not used here. Then:
+# converter), RX_COUNT, RX_SAT, RX_STOP, RX_RNG, RX_WG as in the rig twin; slots 4-11 hold the
+# rig twin's filter states there, here:
+BX_VSTROKE = 4       # stroke velocity of the front and rear actuator (m/s), z' + x_a theta'
+# (the pan relative to the base at the actuator; stored for the drive power model, read by
+# nothing in the kernel); slots 6-11 are not used. Then:
 BX_UPREV_REAR = 15   # rear command waiting in the converter
 BX_W = 16            # Dahl states of the front and rear suspension unit (-1..1)
 BX_TH = 18           # thermal mean-square force of the front and rear actuator (N^2)
@@ -286,5 +292,7 @@ def bounce_pitch_kernel(pstate, pparams, base, commands, outputs_out):
     pstate[m + 3] = demand_rear
     if _substeps(pstate, pparams, m, misc):
         pstate[misc + RX_STOP] += 1.0
+    for k in range(2):
+        pstate[misc + BX_VSTROKE + k] = pstate[XS_VZ] + pparams[BP_X_ACT + k] * pstate[XS_VTH]
     pstate[misc + RX_COUNT] += 1.0
     _sensors(pstate, pparams, n, m, misc, outputs_out)
