@@ -1,5 +1,5 @@
 """The multichannel benchmark on rig-bounce-pitch (validated twin): the 2x2 FXLMS against the
-single-channel FXLMS driving both actuators alike."""
+single-channel FXLMS driving both actuators alike; the drives' electrical power in the records."""
 
 from __future__ import annotations
 
@@ -53,3 +53,15 @@ def test_a_multichannel_kind_on_a_single_channel_plant_is_refused(capsys):
                  "--controller", "fxlms-mc"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "single-channel" in err[0]
+
+
+@pytest.mark.parametrize("controller", ["fxlms-mc", "fxlms"])
+def test_records_carry_the_drives_electrical_power(records, controller):
+    record = records[controller]
+    idle = record["electrical_power_idle_w"]
+    assert idle == 10.0                          # two drives at 5 W quiescent (rig_twin.toml)
+    assert record["electrical_power_mean_w"] > idle
+    assert record["electrical_power_peak_w"] > record["electrical_power_mean_w"]
+    # from switch-on (10 s) to the end (40 s): at least the idle drives' energy
+    assert record["electrical_energy_j"] > idle * 30.0
+    assert record["power_model"].startswith("rig-twin-pitch drives: 2 actuators")
