@@ -314,8 +314,8 @@ def _bounce_pitch_section(bench: dict) -> Section:
                     need, holds = f">= {bound:g} dB", value >= bound
                 rows.append({"controller": r["controller"] + (" (ganged)" if r["ganged"] else ""),
                              "dof": dof.removeprefix("seat_pan_"), "target Hz": f,
-                             "attenuation dB": round(value, 1),
-                             "peak drop dB": round(r["attenuation_peak_db"][dof][f], 1),
+                             "attenuation dB": round(value, 1) or 0.0,   # no "-0"
+                             "peak drop dB": round(r["attenuation_peak_db"][dof][f], 1) or 0.0,
                              "judged": need,
                              "holds": "-" if holds is None else ("yes" if holds else "NO")})
     section.tables.append(("Heave and pitch per target", pd.DataFrame(rows)))
