@@ -1,7 +1,8 @@
 """Controllers of the active seat: narrow-band, on-line and broadband FXLMS, LQG and FF+PI.
 
 Each kind is one module that registers a :class:`~design.controllers.registry.ControllerKind`
-(``fxlms``, ``online``, ``broadband``, ``lqg``, ``ffpi``; see CONTRIBUTING.md to add one).
+(``fxlms``, ``online``, ``broadband``, ``lqg``, ``ffpi``, and the multichannel ``fxlms-mc``,
+``fxlms-mc-online``, ``fxlms-broadband-mc``, ``lqg-mc``; see CONTRIBUTING.md to add one).
 ``design_controller(kind, secondary, primary=None, options=None, **option_values)`` designs a
 controller from identified paths (``sysid.paths.PathModel`` or any object with ``taps``,
 ``fs_hz``, ``input``, ``output``) by the kind's default rules and returns a
@@ -24,6 +25,7 @@ from design.controllers import (  # registers the kinds
     fxlms,
     fxlms_mc,
     lqg,
+    lqg_mc,
     online,
     online_mc,
 )
@@ -43,8 +45,8 @@ from fitting.errors import InputError
 
 __all__ = ["CONTROLLER_KINDS", "SCHEMA_VERSION", "Controller", "ControllerKind",
            "DesignOptions", "broadband", "broadband_mc", "controller_kernel",
-           "design_controller", "ffpi", "fxlms", "fxlms_mc", "kinds", "lqg", "make_options",
-           "online", "online_mc", "register_controller"]
+           "design_controller", "ffpi", "fxlms", "fxlms_mc", "kinds", "lqg", "lqg_mc",
+           "make_options", "online", "online_mc", "register_controller"]
 
 SCHEMA_VERSION = 1
 

@@ -86,13 +86,20 @@ def response_matrix(taps: np.ndarray, fs_hz: float, frequencies_hz) -> np.ndarra
 def check_conditioning(taps: np.ndarray, fs_hz: float, frequencies_hz,
                        field: str = "secondary_taps") -> np.ndarray:
     """Condition numbers of S_hat at the targets; InputError if singular or beyond the limit."""
-    n_err, n_cmd = np.shape(taps)[:2]
+    return check_response_conditioning(response_matrix(taps, fs_hz, frequencies_hz),
+                                       frequencies_hz, field)
+
+
+def check_response_conditioning(responses: np.ndarray, frequencies_hz,
+                                field: str = "secondary_taps") -> np.ndarray:
+    """:func:`check_conditioning` on given responses S_hat(f) (n_f, n_err, n_cmd), e.g. those
+    of a state-space model."""
+    n_err, n_cmd = np.shape(responses)[1:]
     if n_err < n_cmd:
         raise InputError(f"{field}: {n_err} errors for {n_cmd} commands: S_hat^H S_hat is "
                          "singular at every frequency (give at least as many errors)")
     out = []
-    for f, s in zip(np.atleast_1d(frequencies_hz), response_matrix(taps, fs_hz, frequencies_hz),
-                    strict=True):
+    for f, s in zip(np.atleast_1d(frequencies_hz), responses, strict=True):
         sigma = np.linalg.svd(s, compute_uv=False)
         condition = sigma[0] / sigma[-1] if sigma[-1] > 0 else np.inf
         if not condition <= MAX_CONDITION:
