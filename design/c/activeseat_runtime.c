@@ -491,13 +491,13 @@ static double broadband_step(double *state, const double *params, double error,
     state[S_COUNT] += 1.0;
     if (fabs(reference) < INFINITY) {
         x = reference;
-        ok = error_ok(params, error);
+        ok = as_error_ok(params, error);
     } else {
         x = 0.0;
         ok = 0;
     }
     if (!ok) {
-        trip(state, params, BB_ST_W, BB_ST_W + lw);
+        as_trip(state, params, BB_ST_W, BB_ST_W + lw);
     }
     px = (long)state[BB_ST_PX] + 1;
     if (px >= nx) {
@@ -545,11 +545,11 @@ static double broadband_step(double *state, const double *params, double error,
             j = nx - 1;
         }
     }
-    if (weights_bad(state, params, BB_ST_W, BB_ST_W + lw)) {
-        trip(state, params, BB_ST_W, BB_ST_W + lw);
+    if (as_weights_bad(state, params, BB_ST_W, BB_ST_W + lw)) {
+        as_trip(state, params, BB_ST_W, BB_ST_W + lw);
         return 0.0;
     }
-    return clip(params, y);
+    return as_clip(params, y);
 }
 
 size_t as_work_length(const double *params)
