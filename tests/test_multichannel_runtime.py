@@ -38,6 +38,8 @@ def _controller(kind, s):
         return design_controller(kind, s, harmonics=[1, 2], fundamental_hz=6.0)
     if kind == "fxlms-broadband-mc":
         return design_controller(kind, s, reference_count=2, filter_taps=32)
+    if kind == "lqg-mc":
+        return design_controller(kind, s, frequencies_hz=[6.0, 12.0])
     return design_controller(kind, s, frequencies_hz=[6.0, 12.0], identification_step=0.05)
 
 
@@ -63,14 +65,19 @@ def _recorded_run(path, plant, kind):
     return outputs, reference, track, commands
 
 
-@pytest.mark.parametrize("kind", ["fxlms-mc", "fxlms-mc-online", "fxlms-broadband-mc"])
+@pytest.mark.parametrize("kind", ["fxlms-mc", "fxlms-mc-online", "fxlms-broadband-mc",
+                                  "lqg-mc"])
 def test_runtime_replays_the_closed_loop_and_c_equals_python(seat, tmp_path, kind):
     s, plant = seat
     path = tmp_path / "CONTROLLER.json"
     write_controller(path, _controller(kind, s))
     document = json.loads(path.read_text())
     assert document["channels"]["errors"] == ["front", "rear"]
-    assert np.shape(document["coefficients"]["secondary_taps"]) == s.taps.shape
+    coefficients = document["coefficients"]
+    if kind == "lqg-mc":  # a state-space model of S_hat: C (n_err x n), B (n x n_cmd)
+        assert (len(coefficients["C"]), len(coefficients["B"][0])) == s.taps.shape[:2]
+    else:
+        assert np.shape(coefficients["secondary_taps"]) == s.taps.shape
     errors, ref, track, recorded = _recorded_run(path, plant, kind)
     reduced = 0.5 if kind == "fxlms-broadband-mc" else 0.1
     assert np.std(errors[-500:]) < reduced * np.std(errors[:500])  # it cancels
@@ -101,7 +108,7 @@ def _c_replay(folder: Path, controller, errors, reference, track):
         ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", f"-I{C_DIR}", f"-I{folder}",
          str(C_DIR / "replay_mc_main.c"), str(C_DIR / "activeseat_runtime.c"),
          str(C_DIR / "activeseat_runtime_mc.c"), str(C_DIR / "activeseat_runtime_mc_broadband.c"),
-         "-o", str(exe), "-lm"],
+         str(C_DIR / "activeseat_runtime_mc_lqg.c"), "-o", str(exe), "-lm"],
         check=True, capture_output=True, text=True,
     )
     lines = "".join(" ".join(float(v).hex() for v in (*e, *r, f)) + "\n"

@@ -19,4 +19,8 @@ double as_next_uniform(double *state, long i);
 void as_broadband_mc_step(double *state, const double *params, const double *errors,
                           const double *reference, double *commands_out);
 
+/* activeseat_runtime_mc_lqg.c: one sample of lqg-mc (code 14). */
+void as_lqg_mc_step(double *state, const double *params, const double *errors,
+                    double *commands_out);
+
 #endif /* ACTIVESEAT_INTERNAL_H */

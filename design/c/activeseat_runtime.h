@@ -25,8 +25,8 @@ void as_reset(double *state, const double *state_init, size_t state_len);
 double as_step(double *state, const double *params, double error, double reference,
                double frequency_hz, double *work);
 
-/* Multichannel kinds (fxlms-mc, fxlms-mc-online, fxlms-broadband-mc; activeseat_runtime_mc.c
- * and activeseat_runtime_mc_broadband.c): the channel counts are params[8] (errors) and
+/* Multichannel kinds (fxlms-mc, fxlms-mc-online, fxlms-broadband-mc, lqg-mc;
+ * activeseat_runtime_mc.c, activeseat_runtime_mc_broadband.c and activeseat_runtime_mc_lqg.c): the channel counts are params[8] (errors) and
  * params[9] (commands), AS_N_ERR, AS_N_CMD and AS_N_REF (references) in the exported header. Doubles of work space as_step_multichannel needs for these params. */
 size_t as_work_length_multichannel(const double *params);
 

@@ -1,5 +1,6 @@
 /* activeseat reference runtime (C99), multichannel kinds: fxlms-mc (code 11) and
- * fxlms-mc-online (code 12); fxlms-broadband-mc (13) is in activeseat_runtime_mc_broadband.c. Layouts: design/controllers/fxlms_mc_kernel.py, online_mc.py and
+ * fxlms-mc-online (code 12); fxlms-broadband-mc (13) is in activeseat_runtime_mc_broadband.c,
+ * lqg-mc (14) in activeseat_runtime_mc_lqg.c. Layouts: design/controllers/fxlms_mc_kernel.py, online_mc.py and
  * the multi-input FBLMS of sysid/adaptive_multi.py; the order of every floating-point operation
  * follows the numba kernels. See activeseat_runtime.h. */
 #include "activeseat_runtime.h"
@@ -31,6 +32,7 @@
 #define CODE_MC 11
 #define CODE_MC_ONLINE 12
 #define CODE_BROADBAND_MC 13
+#define CODE_LQG_MC 14
 
 static const double TWO_PI = 6.283185307179586;
 
@@ -467,6 +469,10 @@ void as_step_multichannel(double *state, const double *params, const double *err
     long kind = (long)params[P_KIND];
     if (kind == CODE_BROADBAND_MC) {
         as_broadband_mc_step(state, params, errors, reference, commands_out);
+        return;
+    }
+    if (kind == CODE_LQG_MC) {
+        as_lqg_mc_step(state, params, errors, commands_out);
         return;
     }
     if (kind == CODE_MC) {

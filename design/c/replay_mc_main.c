@@ -3,7 +3,8 @@
  * one line (hex floats) to stdout and the watchdog count to stderr. Build with the exported
  * header as controller.h:
  *   gcc -std=c99 -Wall -Wextra -Werror -O2 -I. -I<dir of controller.h> replay_mc_main.c
- *       activeseat_runtime.c activeseat_runtime_mc.c activeseat_runtime_mc_broadband.c -lm */
+ *       activeseat_runtime.c activeseat_runtime_mc.c activeseat_runtime_mc_broadband.c
+ *       activeseat_runtime_mc_lqg.c -lm */
 #include <stdio.h>
 #include <stdlib.h>
 
