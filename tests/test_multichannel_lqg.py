@@ -1,0 +1,206 @@
+"""Multichannel LQG (``lqg-mc``) on the linear 2x2 FIR seat (front/rear actuators and sensors,
+base heave and pitch): both errors cancelled at each tone where the ganged single-channel LQG
+leaves the pitch combination; the effort weight's predicted residual; the broadband model; the
+MIMO ERA realisation; the one-line refusals at design and at load."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import scipy.signal
+from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
+
+from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
+from design.controllers import design_controller, lqg_mc_model, multichannel
+from design.controllers.multichannel import MimoPath
+from design.export import load_controller
+from fitting.errors import InputError
+from sysid.paths import PathModel
+
+TONES = (6.0, 12.0, 18.0)
+N = 4000
+TAIL = slice(N - 1000, N)
+
+
+def _base(n=N):
+    t = np.arange(n) / FS
+    heave = (np.sin(2 * np.pi * 6 * t) + 0.5 * np.sin(2 * np.pi * 12 * t + 0.3)
+             + 0.3 * np.sin(2 * np.pi * 18 * t))
+    pitch = (0.8 * np.sin(2 * np.pi * 6 * t + 1.0) + 0.4 * np.sin(2 * np.pi * 12 * t - 0.5)
+             + 0.2 * np.sin(2 * np.pi * 18 * t + 2.0))
+    return np.column_stack([heave, pitch])
+
+
+def _run(controller, plant, base, on=0):
+    n = base.shape[0]
+    return run_closed_loop_multichannel(controller, plant, plant.new_state(0), base,
+                                        np.full(n, np.nan), np.zeros((n, 0)), [0, 1], on)
+
+
+@pytest.fixture(scope="module")
+def seat():
+    s, p = two_by_two()
+    plant = mimo_fir_plant(s.taps, p.taps, noise_rms=1e-3)
+    base = _base()
+    off = design_controller("lqg-mc", s, frequencies_hz=TONES)
+    uncontrolled, _ = _run(off, plant, base, on=N + 1)
+    return s, p, plant, base, uncontrolled
+
+
+def _db(before, after, f):
+    return 20 * np.log10(tone_amplitude(before[TAIL], f) / tone_amplitude(after[TAIL], f))
+
+
+def test_lqg_mc_cancels_both_errors_where_the_ganged_lqg_leaves_pitch(seat):
+    s, _, plant, base, uncontrolled = seat
+    controller = design_controller("lqg-mc", s, frequencies_hz=TONES)
+    assert controller.config["channels"] == {"errors": ["front", "rear"],
+                                             "commands": ["actuator_front", "actuator_rear"]}
+    controlled, commands = _run(controller, plant, base)
+    assert np.ptp(commands[TAIL, 0] - commands[TAIL, 1]) > 0.1  # the actuators differ
+    ganged = design_controller("lqg", PathModel("fir", FS, "u", "e", ganged_secondary(s.taps)),
+                               frequencies_hz=TONES)
+    alike, alike_commands = _run(ganged, plant, base)
+    np.testing.assert_array_equal(alike_commands[:, 0], alike_commands[:, 1])
+    pitch, heave = (lambda y: y[:, 0] - y[:, 1]), (lambda y: y[:, 0] + y[:, 1])
+    for f in TONES:
+        mc = [_db(uncontrolled[:, i], controlled[:, i], f) for i in range(2)]
+        single = [_db(uncontrolled[:, i], alike[:, i], f) for i in range(2)]
+        pitch_db = _db(pitch(uncontrolled), pitch(alike), f)
+        heave_db = _db(heave(uncontrolled), heave(alike), f)
+        print(f"{f:g} Hz: lqg-mc front/rear {mc[0]:.1f}/{mc[1]:.1f} dB; ganged lqg front/rear "
+              f"{single[0]:.1f}/{single[1]:.1f} dB, heave {heave_db:.1f} dB, pitch "
+              f"{pitch_db:.1f} dB")
+        assert min(mc) >= 40.0, f
+        assert abs(pitch_db) < 3.0, f
+        assert heave_db >= 20.0, f
+        assert max(single) < 20.0, f  # the pitch part of each error is left
+
+
+def _phasors(y, f):
+    """Complex amplitudes (per column) of the component at f over the tail (e^{j w t})."""
+    t = np.arange(N)[TAIL] / FS
+    basis = np.column_stack([np.cos(2 * np.pi * f * t), -np.sin(2 * np.pi * f * t)])
+    coef, *_ = np.linalg.lstsq(basis, y[TAIL], rcond=None)
+    return coef[0] + 1j * coef[1]
+
+
+@pytest.mark.parametrize("rho", [0.3, 3.0])
+def test_the_effort_weight_leaves_the_predicted_residual(seat, rho):
+    """R = r I, r = rho sigma_min^2: the steady state of the cost e^2 + r u^2 at each tone is
+    e = (I - S (S^H S + r I)^-1 S^H) d, i.e. rho / (1 + rho) of the weakest mode."""
+    s, _, plant, base, uncontrolled = seat
+    controller = design_controller("lqg-mc", s, frequencies_hz=TONES, effort_weight=rho)
+    controlled, _ = _run(controller, plant, base)
+    r = controller.config["coefficients"]["weights"]["lqr_r"]
+    sigma = [np.linalg.svd(m, compute_uv=False)
+             for m in multichannel.response_matrix(s.taps, FS, TONES)]
+    assert r == pytest.approx(rho * min(x[-1] for x in sigma) ** 2)
+    for f, s_f in zip(TONES, multichannel.response_matrix(s.taps, FS, TONES), strict=True):
+        d = _phasors(uncontrolled, f)
+        predicted = d - s_f @ np.linalg.solve(s_f.conj().T @ s_f + r * np.eye(2),
+                                              s_f.conj().T @ d)
+        measured = _phasors(controlled, f)
+        print(f"rho {rho:g}, {f:g} Hz: |e| {np.abs(measured)} predicted {np.abs(predicted)}")
+        np.testing.assert_allclose(np.abs(measured), np.abs(predicted), rtol=0.05)
+
+
+def test_broadband_lqg_mc_reduces_random_heave_and_pitch(seat):
+    s, p, plant, _, _ = seat
+    n = 8000
+    rng = np.random.default_rng(3)
+    b, a = scipy.signal.butter(2, [3.0, 30.0], "bandpass", fs=FS)
+    base = np.column_stack([scipy.signal.lfilter(b, a, rng.standard_normal(n)),
+                            0.7 * scipy.signal.lfilter(b, a, rng.standard_normal(n))])
+    base /= base.std()
+    controller = design_controller("lqg-mc", s, p, reference_rms=1.0)
+    assert controller.config["coefficients"]["disturbance_model"] == "broadband"
+    tail = slice(n - 2000, n)
+    uncontrolled = _run(controller, plant, base, on=n + 1)[0][tail]
+    controlled = _run(controller, plant, base)[0][tail]
+    reduction_db = 20 * np.log10(uncontrolled.std(axis=0) / controlled.std(axis=0))
+    pitch_db = 20 * np.log10(np.std(uncontrolled[:, 0] - uncontrolled[:, 1])
+                             / np.std(controlled[:, 0] - controlled[:, 1]))
+    print(f"broadband lqg-mc: front/rear {reduction_db[0]:.1f}/{reduction_db[1]:.1f} dB r.m.s., "
+          f"pitch {pitch_db:.1f} dB")
+    assert np.all(reduction_db >= 15.0) and pitch_db >= 15.0
+
+
+def test_the_mimo_era_realisation_reproduces_s_hat(seat):
+    s = seat[0]
+    a, b, c = lqg_mc_model.era_mimo(s.taps)
+    fit = lqg_mc_model.impulse_of(a, b, c, s.taps.shape[2])
+    error = np.linalg.norm(fit - s.taps) / np.linalg.norm(s.taps)
+    assert error < 0.02 and a.shape[0] <= 2 * lqg_mc_model.ERA_MAX_ORDER_PER_COMMAND
+    model = lqg_mc_model.model_response(a, b, c, FS, TONES)
+    fir = multichannel.response_matrix(s.taps, FS, TONES)
+    assert np.max(np.abs(model - fir) / np.abs(fir)) < 0.05  # 1 to 3 % at the tones
+    notes = design_controller("lqg-mc", s, frequencies_hz=TONES).config["design"]
+    assert notes["era_relative_error"] == pytest.approx(error)
+    assert notes["closed_loop_radius"] < 1.0 and notes["closed_loop_radius_fir"] < 1.0
+
+
+def test_comfort_weighted_lqg_mc_still_cancels_the_tones(seat):
+    s, _, plant, base, uncontrolled = seat
+    controller = design_controller("lqg-mc", s, frequencies_hz=TONES, comfort_weighting="Wk")
+    assert controller.config["coefficients"]["comfort_weighting"]["name"] == "Wk"
+    controlled, _ = _run(controller, plant, base)
+    for f in TONES:
+        assert min(_db(uncontrolled[:, i], controlled[:, i], f) for i in range(2)) >= 30.0
+
+
+def test_bad_designs_are_refused_in_one_line(seat):
+    s, p = seat[0], seat[1]
+    alike = np.stack([s.taps[:, 0], s.taps[:, 0]], axis=1)
+    three = MimoPath(FS, np.concatenate([p.taps, p.taps[:1]]), p.inputs, ("f", "r", "m"))
+    cases = ((MimoPath(FS, alike, (), ()), None, TONES, "S_hat is singular at 6 Hz"),
+             (MimoPath(FS, s.taps[:1], (), ()), None, TONES, "1 errors for 2 commands"),
+             (s, three, None, "primary: has 3 errors, the secondary path has 2"),
+             (s, None, None, "needs the primary path"))
+    for secondary, primary, tones, match in cases:
+        with pytest.raises(InputError, match=match) as caught:
+            design_controller("lqg-mc", secondary, primary, frequencies_hz=tones)
+        assert "\n" not in str(caught.value)
+
+
+def _refused(tmp_path, document, match):
+    path = tmp_path / "BAD.json"
+    path.write_text(json.dumps(document))
+    with pytest.raises(InputError, match=match) as caught:
+        load_controller(path)
+    assert "\n" not in str(caught.value)
+    return str(caught.value)
+
+
+def test_bad_lqg_mc_files_are_refused_in_one_line(seat, tmp_path):
+    good = design_controller("lqg-mc", seat[0], frequencies_hz=TONES).config
+    path = tmp_path / "GOOD.json"
+    path.write_text(json.dumps(good))
+    assert load_controller(path).channel_counts == (2, 2)
+
+    def edited(change):
+        document = json.loads(json.dumps(good))
+        change(document)
+        return document
+
+    coefficients = good["coefficients"]
+    b = np.asarray(coefficients["B"])
+    cases = (
+        (lambda d: d["channels"]["errors"].append("middle"),
+         r"channels.errors: names 3 channels, the coefficients have 2"),
+        (lambda d: d["coefficients"].update(error_count=3),
+         r"C: shape \(2, \d+\) disagrees with error_count, command_count = \(3, 2\)"),
+        (lambda d: d["coefficients"].update(K=np.asarray(coefficients["K"])[:1].tolist()),
+         r"K: shape \(1, \d+\) disagrees"),
+        # the rear actuator a copy of the front one: the model's S_hat is singular
+        (lambda d: d["coefficients"].update(B=np.column_stack([b[:, 0], 2 * b[:, 0]]).tolist()),
+         r"S_hat is singular at 6 Hz"),
+        (lambda d: d["coefficients"].update(K=(-50 * np.asarray(coefficients["K"])).tolist()),
+         r"closed loop is unstable"),
+        (lambda d: d["coefficients"].update(L=np.asarray(coefficients["M"]).tolist()),
+         r"L: is not A M"),
+    )
+    for change, match in cases:
+        print(_refused(tmp_path, edited(change), match))
