@@ -9,7 +9,8 @@ identification input. ``Runtime`` wraps the same :class:`design.controllers.Cont
 same numba kernel that the benchmark's compiled closed loop calls (for a kind registered outside
 this package, its own kernel through an uncached loop).
 
-A multichannel controller (``fxlms-mc``, ``fxlms-mc-online``) runs sample by sample with
+A multichannel controller (``fxlms-mc``, ``fxlms-mc-online``, ``fxlms-broadband-mc``,
+``lqg-mc``) runs sample by sample with
 ``commands = rt.step_multichannel(errors, reference=None, frequency_hz=None)`` ((n_err,) in,
 (n_cmd,) out, in the order of ``rt.channel_names``), and ``rt.run`` takes (n, n_err) errors and
 (n, n_ref) references and returns (n, n_cmd) commands.
