@@ -204,3 +204,43 @@ def test_bad_lqg_mc_files_are_refused_in_one_line(seat, tmp_path):
     )
     for change, match in cases:
         print(_refused(tmp_path, edited(change), match))
+
+
+def test_lqg_mc_on_the_validated_bounce_pitch_twin():
+    """rig-bounce-pitch on the validated rig-twin-pitch (S and P identified at the pan's front
+    and rear sensors): lqg-mc reduces heave and pitch at 6 and 12 Hz, the ganged lqg only heave."""
+    from design.benchmark.harness import _initial_plant, scenario_plant
+    from design.benchmark.identification import identify_multichannel_paths
+    from design.plants.table import actual_base_multichannel
+    from design.scenarios import base_signal_multichannel, get_scenario
+
+    scenario = get_scenario("rig-bounce-pitch")
+    plant = scenario_plant(scenario)
+    assert plant.description["realism"] == "validated"
+    fs = plant.fs_hz
+    s_taps, _ = identify_multichannel_paths(_initial_plant(scenario), scenario.error_sensors,
+                                            scenario.secondary_taps, 0)
+    tones = tuple(scenario.segments[0].frequencies_hz)
+    base = actual_base_multichannel(plant, base_signal_multichannel(scenario, 0, fs), 0)
+    n = base.shape[0]
+    window = slice(n - round(scenario.evaluate_s * fs), n)
+    off = plant.simulate(base, np.zeros((n, 2)), seed=0)
+    limit = float(plant.command_limit)
+    multi = design_controller("lqg-mc", MimoPath(fs, s_taps, plant.command_names,
+                                                 tuple(scenario.error_sensors)),
+                              frequencies_hz=tones, command_limit=limit)
+    ganged = design_controller("lqg", PathModel("fir", fs, "u", "e", ganged_secondary(s_taps)),
+                               frequencies_hz=tones, command_limit=limit)
+    for controller, errors in ((multi, scenario.error_sensors), (ganged, [scenario.error_sensor])):
+        on, _ = run_closed_loop_multichannel(
+            controller, plant, plant.new_state(0), base, np.full(n, np.nan), np.zeros((n, 0)),
+            [plant.sensor_index(e) for e in errors], round(scenario.switch_on_s * fs))
+        assert controller.watchdog_events == 0
+        for f in tones:
+            heave, pitch = (20 * np.log10(tone_amplitude(off[window, k], f, fs)
+                                          / tone_amplitude(on[window, k], f, fs))
+                            for k in (plant.sensor_index("seat_pan_heave"),
+                                      plant.sensor_index("seat_pan_pitch")))
+            print(f"{controller.name} {f:g} Hz: heave {heave:.1f} dB, pitch {pitch:.1f} dB")
+            assert heave >= 25.0
+            assert pitch >= 25.0 if controller.multichannel else abs(pitch) < 3.0
