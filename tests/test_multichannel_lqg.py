@@ -158,7 +158,9 @@ def test_bad_designs_are_refused_in_one_line(seat):
     cases = ((MimoPath(FS, alike, (), ()), None, TONES, "S_hat is singular at 6 Hz"),
              (MimoPath(FS, s.taps[:1], (), ()), None, TONES, "1 errors for 2 commands"),
              (s, three, None, "primary: has 3 errors, the secondary path has 2"),
-             (s, None, None, "needs the primary path"))
+             (s, None, None, "needs the primary path"),
+             (PathModel("fir", FS, "u", "e", s.taps[0, 0]), None, TONES,
+              r"expected an \(n_err, n_cmd, L\) array"))
     for secondary, primary, tones, match in cases:
         with pytest.raises(InputError, match=match) as caught:
             design_controller("lqg-mc", secondary, primary, frequencies_hz=tones)
