@@ -301,7 +301,8 @@ def _bounce_pitch_section(bench: dict) -> Section:
         "the table in heave and pitch): attenuation of the pan centre's heave and pitch at each "
         "target (lock-in and the thesis's spectral-peak measure). Judged: the 2x2 FXLMS >= 20 dB "
         "in heave and pitch at every target, the on-line 2x2 >= 15 dB, and the ganged "
-        "single-channel FXLMS leaving the pitch within 3 dB of uncontrolled.")
+        "single-channel FXLMS leaving the pitch within 3 dB of uncontrolled; lqg-mc is the "
+        "multichannel LQG baseline.")
     rows = []
     for r in records:
         for dof in ("seat_pan_heave", "seat_pan_pitch"):
@@ -310,8 +311,9 @@ def _bounce_pitch_section(bench: dict) -> Section:
                     need = "pitch within 3 dB" if dof.endswith("pitch") else "-"
                     holds = abs(value) <= 3.0 if dof.endswith("pitch") else None
                 else:
-                    bound = 15.0 if "online" in r["controller"] else 20.0
-                    need, holds = f">= {bound:g} dB", value >= bound
+                    bound = {"fxlms-mc": 20.0, "fxlms-mc-online": 15.0}.get(r["controller"])
+                    need = "-" if bound is None else f">= {bound:g} dB"
+                    holds = None if bound is None else value >= bound
                 rows.append({"controller": r["controller"] + (" (ganged)" if r["ganged"] else ""),
                              "dof": dof.removeprefix("seat_pan_"), "target Hz": f,
                              "attenuation dB": round(value, 1) or 0.0,   # no "-0"

@@ -20,7 +20,7 @@ def records():
 
 def test_all_means_the_multichannel_kinds_and_the_ganged_comparison():
     assert controllers_for(resolve_scenario(SCENARIO)) == ("fxlms-mc", "fxlms-mc-online",
-                                                           "fxlms")
+                                                           "lqg-mc", "fxlms")
     assert "fxlms-mc" not in controllers_for(resolve_scenario("rig-single-6hz-sp1"))
 
 
