@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.signal
 
-from design.controllers.multichannel import MimoPath
 from design.noise import gaussian_pair
 from design.plants.base import Plant, noise_seed_words
 from sysid.kernel_cache import cached_kernel
+from sysid.mimo import MimoPath
 
 FS = 1000.0
 # pparams: [0] n_err, [1] n_cmd, [2] n_base, [3] L, [4] noise rms, then S, P taps (n_x * L each)
@@ -89,8 +89,8 @@ def two_by_two(n_taps=64):
     g = _resonance(12.0, 0.4, n_taps)
     p = np.array([[g, 0.6 * g], [g, -0.6 * g]])
     names = ("front", "rear")
-    return (MimoPath(FS, s, ("actuator_front", "actuator_rear"), names),
-            MimoPath(FS, p, ("heave", "pitch"), names))
+    return (MimoPath(FS, ("actuator_front", "actuator_rear"), names, s),
+            MimoPath(FS, ("heave", "pitch"), names, p))
 
 
 def tone_amplitude(x, frequency_hz, fs_hz=FS):

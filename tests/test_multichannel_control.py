@@ -12,8 +12,8 @@ from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
 
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
 from design.controllers import design_controller, multichannel
-from design.controllers.multichannel import MimoPath
 from fitting.errors import InputError
+from sysid.mimo import MimoPath
 from sysid.paths import PathModel
 
 TONES = (6.0, 12.0, 18.0)
@@ -83,7 +83,7 @@ def test_the_least_squares_optimum_predicts_an_overdetermined_loop(seat):
     s3 = np.concatenate([s.taps, 0.5 * (s.taps[:1] + s.taps[1:]) * 1.3], axis=0)
     p3 = np.concatenate([p.taps, np.array([[p.taps[0, 0], 0.0 * p.taps[0, 1]]])], axis=0)
     plant = mimo_fir_plant(s3, p3)
-    controller = design_controller("fxlms-mc", MimoPath(FS, s3, s.inputs, ("f", "r", "m")),
+    controller = design_controller("fxlms-mc", MimoPath(FS, s.inputs, ("f", "r", "m"), s3),
                                    frequencies_hz=TONES, time_constant_s=0.1)
     controlled, _ = _run(controller, plant, base, errors=(0, 1, 2))
     amplitudes = {6.0: (1.0, 0.8 * np.exp(1j * 1.0)), 12.0: (0.5 * np.exp(0.3j),
@@ -127,7 +127,7 @@ def test_singular_or_short_secondary_paths_are_refused_in_one_line(seat):
     alike = np.stack([s.taps[:, 0], s.taps[:, 0]], axis=1)
     for taps, match in ((alike, "singular at 6 Hz"), (s.taps[:1], "1 errors for 2 commands")):
         with pytest.raises(InputError, match=match) as caught:
-            design_controller("fxlms-mc", MimoPath(FS, taps, (), ()), frequencies_hz=TONES)
+            design_controller("fxlms-mc", MimoPath(FS, (), (), taps), frequencies_hz=TONES)
         assert "\n" not in str(caught.value)
     with pytest.raises(InputError, match=r"expected an \(n_err, n_cmd, L\) array"):
         design_controller("fxlms-mc", PathModel("fir", FS, "u", "e", s.taps[0, 0]),

@@ -14,9 +14,9 @@ from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
 
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
 from design.controllers import design_controller, lqg_mc_model, multichannel
-from design.controllers.multichannel import MimoPath
 from design.export import load_controller
 from fitting.errors import InputError
+from sysid.mimo import MimoPath
 from sysid.paths import PathModel
 
 TONES = (6.0, 12.0, 18.0)
@@ -154,9 +154,9 @@ def test_comfort_weighted_lqg_mc_still_cancels_the_tones(seat):
 def test_bad_designs_are_refused_in_one_line(seat):
     s, p = seat[0], seat[1]
     alike = np.stack([s.taps[:, 0], s.taps[:, 0]], axis=1)
-    three = MimoPath(FS, np.concatenate([p.taps, p.taps[:1]]), p.inputs, ("f", "r", "m"))
-    cases = ((MimoPath(FS, alike, (), ()), None, TONES, "S_hat is singular at 6 Hz"),
-             (MimoPath(FS, s.taps[:1], (), ()), None, TONES, "1 errors for 2 commands"),
+    three = MimoPath(FS, p.inputs, ("f", "r", "m"), np.concatenate([p.taps, p.taps[:1]]))
+    cases = ((MimoPath(FS, (), (), alike), None, TONES, "S_hat is singular at 6 Hz"),
+             (MimoPath(FS, (), (), s.taps[:1]), None, TONES, "1 errors for 2 commands"),
              (s, three, None, "primary: has 3 errors, the secondary path has 2"),
              (s, None, None, "needs the primary path"),
              (PathModel("fir", FS, "u", "e", s.taps[0, 0]), None, TONES,
@@ -228,8 +228,8 @@ def test_lqg_mc_on_the_validated_bounce_pitch_twin():
     window = slice(n - round(scenario.evaluate_s * fs), n)
     off = plant.simulate(base, np.zeros((n, 2)), seed=0)
     limit = float(plant.command_limit)
-    multi = design_controller("lqg-mc", MimoPath(fs, s_taps, plant.command_names,
-                                                 tuple(scenario.error_sensors)),
+    path = MimoPath(fs, plant.command_names, tuple(scenario.error_sensors), s_taps)
+    multi = design_controller("lqg-mc", path,
                               frequencies_hz=tones, command_limit=limit)
     ganged = design_controller("lqg", PathModel("fir", fs, "u", "e", ganged_secondary(s_taps)),
                                frequencies_hz=tones, command_limit=limit)

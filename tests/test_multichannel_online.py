@@ -10,9 +10,10 @@ from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
 from test_multichannel_control import TONES, _base, _run
 
 from design.controllers import Controller, design_controller, multichannel, online_mc
-from design.controllers.multichannel import MimoPath, response_matrix
+from design.controllers.multichannel import response_matrix
 from fitting.errors import InputError
 from sysid import adaptive_multi
+from sysid.mimo import MimoPath
 
 N = 6000
 TAIL = slice(N - 1000, N)
@@ -64,7 +65,7 @@ def seat():
 def test_online_mc_keeps_15_db_from_a_wrong_offline_model_and_improves_it(seat):
     s, plant, base, uncontrolled = seat
     wrong = 0.8 * s.taps * np.array([[1.0, 0.0], [0.0, 1.0]])[:, :, None]  # no cross paths
-    controller = design_controller("fxlms-mc-online", MimoPath(FS, wrong, s.inputs, s.outputs),
+    controller = design_controller("fxlms-mc-online", MimoPath(FS, s.inputs, s.outputs, wrong),
                                    frequencies_hz=TONES, identification_step=0.05)
     controlled, commands = _run(controller, plant, base)
     assert controller.watchdog_events == 0
@@ -128,7 +129,7 @@ def test_identified_off_line_then_designed_on_the_estimate(seat):
     assert relative < 0.05
     report = multichannel.stability_report(shat, s.taps, FS, TONES, np.full(3, 0.008), "newton")
     assert report["stable"]
-    controller = design_controller("fxlms-mc", MimoPath(FS, shat, s.inputs, s.outputs),
+    controller = design_controller("fxlms-mc", MimoPath(FS, s.inputs, s.outputs, shat),
                                    frequencies_hz=TONES)
     controlled, _ = _run(controller, plant, base)
     for f in TONES:

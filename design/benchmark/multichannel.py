@@ -37,11 +37,11 @@ from design.benchmark.identification import identify_multichannel_paths
 from design.benchmark.record import build_record, power_results
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel_probed
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
-from design.controllers.multichannel import MimoPath
 from design.plants.table import actual_base_multichannel
 from design.power import actuator_probe
 from design.scenarios import Scenario, base_signal, base_signal_multichannel
 from fitting.errors import InputError
+from sysid.mimo import MimoPath
 from sysid.paths import PathModel
 
 # the kinds a multichannel scenario runs when asked for "all": the multichannel kinds and, for
@@ -83,8 +83,8 @@ def _identify(scenario: Scenario, seed: int):
     s_taps, p_taps = identify_multichannel_paths(plant, scenario.error_sensors,
                                                  scenario.secondary_taps, seed)
     outputs = tuple(scenario.error_sensors)
-    return (MimoPath(plant.fs_hz, s_taps, tuple(plant.command_names), outputs),
-            MimoPath(plant.fs_hz, p_taps, tuple(plant.base_names), outputs))
+    return (MimoPath(plant.fs_hz, tuple(plant.command_names), outputs, s_taps),
+            MimoPath(plant.fs_hz, tuple(plant.base_names), outputs, p_taps))
 
 
 multichannel_paths = _ContentCache(_identify)

@@ -9,7 +9,7 @@ Coefficients (CONTROLLER.json): the narrow-band targets of ``fxlms`` (``mode``,
 ``secondary_tap_count`` and ``secondary_taps`` (nested n_err x n_cmd x L). The document's
 ``channels`` block names the errors and the commands (its counts must agree with the taps).
 The design's secondary path is any object with ``taps`` (n_err, n_cmd, L) and ``fs_hz`` (and
-optionally ``inputs``/``outputs`` names), e.g. :class:`design.controllers.multichannel.MimoPath`.
+optionally ``inputs``/``outputs`` names), e.g. :class:`sysid.mimo.MimoPath`.
 """
 
 from __future__ import annotations

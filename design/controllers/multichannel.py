@@ -40,26 +40,12 @@ as is a target where S_hat has fewer errors than commands (S_hat^H S_hat singula
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from fitting.errors import InputError
 
 MAX_CONDITION = 100.0
 DEFAULT_REGULARIZATION = 0.01
-
-
-@dataclass(frozen=True)
-class MimoPath:
-    """A multichannel FIR path: ``taps`` (n_out, n_in, L), taps[i, j, k] multiplies input j
-    k samples before output i; ``inputs`` and ``outputs`` name the channels (S: commands ->
-    errors, P: base inputs -> errors)."""
-
-    fs_hz: float
-    taps: np.ndarray
-    inputs: tuple[str, ...]
-    outputs: tuple[str, ...]
 
 
 def check_taps(taps, field: str = "secondary_taps") -> np.ndarray:
