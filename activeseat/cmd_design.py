@@ -82,7 +82,9 @@ def _export(args: argparse.Namespace) -> int:
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``design`` and ``export`` to the ``activeseat`` parser."""
     p = subparsers.add_parser("design", help="design a controller from identified path files")
-    p.add_argument("--secondary", required=True, help="S PATH.json (command -> error sensor)")
+    p.add_argument("--secondary", required=True, help="S PATH.json (command -> error sensor; "
+                   "a MIMO PATH.json of `identify` with several inputs for the multichannel "
+                   "kinds)")
     p.add_argument("--primary", help="P PATH.json (base accelerometer -> error sensor; needed "
                    "by ffpi and a broadband lqg; default: none)")
     p.add_argument("--controller", required=True, choices=kinds(), help="controller kind")

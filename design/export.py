@@ -26,6 +26,7 @@ from design.controllers import (
     CONTROLLER_KINDS,
     SCHEMA_VERSION,
     Controller,
+    controller_kind,
     design_controller,
     kinds,
     plain,
@@ -119,13 +120,15 @@ def design_from_files(kind: str, secondary_path, primary_path=None, **options) -
     """
     from sysid.paths import load_path
 
-    secondary = load_path(secondary_path)
-    primary = load_path(primary_path) if primary_path else None
     inputs = [{"role": "secondary", "path": str(secondary_path),
                "sha256": sha256_of_file(secondary_path)}]
     if primary_path:
         inputs.append({"role": "primary", "path": str(primary_path),
                        "sha256": sha256_of_file(primary_path)})
+    if controller_kind(kind).channels == "multi":
+        return _design_multichannel(kind, secondary_path, primary_path, inputs, options)
+    secondary = load_path(secondary_path)
+    primary = load_path(primary_path) if primary_path else None
     recorded = _recorded_units(secondary)
     units = {}
     if recorded.get(secondary.input):
@@ -139,6 +142,22 @@ def design_from_files(kind: str, secondary_path, primary_path=None, **options) -
     document = controller.config
     document["design"]["secondary_phase_uncertainty"] = secondary_phase_uncertainty(
         secondary, _target_frequencies(document["coefficients"]))
+    return Controller(document)
+
+
+def _design_multichannel(kind: str, secondary_path, primary_path, inputs: list,
+                         options: dict) -> Controller:
+    """A multichannel kind from MIMO PATH.json files (:func:`sysid.mimo.load_mimo_path`)."""
+    from sysid.mimo import load_mimo_path
+
+    secondary = load_mimo_path(secondary_path)
+    primary = load_mimo_path(primary_path) if primary_path else None
+    controller = design_controller(kind, secondary, primary, provenance={"inputs": inputs},
+                                   **options)
+    document = controller.config
+    document["design"]["secondary_phase_uncertainty"] = {
+        "available": False, "reason": "a multichannel S_hat (the per-path phase uncertainty "
+        "is not computed; see the conditioning in the design notes)"}
     return Controller(document)
 
 
