@@ -9,13 +9,20 @@ seat pan over the last 10 s, uncontrolled 0.500 m/s^2; command in V):
     lqg              raw 0.326 m/s^2, cmd 0.4719 V | Wk-weighted 0.313 m/s^2, cmd 0.4834 V
                      comfort gain +0.36 dB at 2.4 % more command
 
-so neither meets "lower weighted r.m.s. at no more command power". The test asserts what holds.
+At the kind's default effort weight neither meets "lower weighted r.m.s. at no more command
+power"; the same effort weight is not the same command power in the two costs. On fronts over
+the effort weight (design.benchmark.comfort.equal_power_comparison, rho 1e-3 ... 1) the
+Wk-weighted LQG reaches 0.302 m/s^2 (rho 0.1) at 0.4716 V, no more than the raw default's
+0.4719 V: +0.66 dB at equal command (and at equal electrical power, 29.15 W against 29.41 W),
+and at least +0.65 dB over every raw point the weighted front reaches. The broadband FXLMS
+has no effort weight; its measured shortfall is explained in the README.
 """
 
 import numpy as np
 import pytest
 
-from design.benchmark.comfort import comfort_comparison
+from design.benchmark.comfort import comfort_comparison, equal_power_comparison, front_value_at
+from fitting.errors import InputError
 
 
 @pytest.fixture(scope="module")
@@ -51,3 +58,28 @@ def test_comfort_weighted_designs_on_the_road(comparisons):
     # -0.46 dB at 1.06 times the command): the shortfall reported in the README
     assert fxlms["comfort_gain_db"] < 0.0
     assert fxlms["weighted"]["watchdog_events"] == 0
+
+
+def test_front_value_at_no_more_power_by_hand():
+    power = [1.0, 2.0, 3.0, 2.5]
+    value = [5.0, 3.0, 2.0, 4.0]          # (2.5, 4) is beaten by (2, 3): not on the front
+    assert front_value_at(power, value, 2.5) == pytest.approx(2.5)   # between (2, 3), (3, 2)
+    assert front_value_at(power, value, 9.0) == 2.0      # above the front: its top point
+    assert front_value_at(power, value, 0.5) is None     # no point uses so little power
+
+
+def test_weighted_lqg_front_lies_below_the_raw_one_at_equal_command():
+    out = equal_power_comparison("rig-road-iso8608", "lqg", 0)
+    print({k: v for k, v in out.items() if k != "points"})
+    # measured +0.66 dB at the raw default's command (rho 1e-3, 0.4719 V) and electrical power
+    assert out["comfort_gain_at_equal_command_db"] > 0.5
+    assert out["comfort_gain_at_equal_electrical_power_db"] > 0.5
+    # and below every raw point the weighted front reaches (measured least +0.65 dB, 6 of 7)
+    assert out["least_gain_on_raw_front_db"] > 0.5 and out["raw_points_compared"] >= 5
+    # the reading is at no more command: a weighted point at or below the raw default's
+    best = min((r for r in out["points"]["weighted"]
+                if r["command_rms"] <= out["raw_default"]["command_rms"]),
+               key=lambda r: r["wk_rms_after_m_s2"])
+    assert best["wk_rms_after_m_s2"] < out["raw_default"]["wk_rms_after_m_s2"]
+    with pytest.raises(InputError, match="no effort_weight"):
+        equal_power_comparison("rig-road-iso8608", "fxlms-broadband", 0)
