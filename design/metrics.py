@@ -26,10 +26,10 @@ from fitting.errors import InputError
 from sysid import comfort
 
 
-def wk_filter(acceleration_m_s2, fs_hz: float) -> np.ndarray:
-    """Wk-weighted acceleration a_w (m/s^2): :mod:`sysid.comfort`'s digital Wk."""
-    return scipy.signal.sosfilt(comfort.sos("Wk", fs_hz),
-                                np.asarray(acceleration_m_s2, dtype=float))
+def comfort_filter(acceleration, fs_hz: float, name: str = "Wk") -> np.ndarray:
+    """The acceleration (m/s^2, or rad/s^2 for a rotational weighting) weighted by
+    :mod:`sysid.comfort`'s digital weighting ``name``, from rest."""
+    return scipy.signal.sosfilt(comfort.sos(name, fs_hz), np.asarray(acceleration, dtype=float))
 
 
 def rms(x) -> float:

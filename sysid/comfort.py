@@ -53,6 +53,11 @@ AXES = {"Wk": "vertical (z) at the seat", "Wd": "horizontal (x, y) at the seat",
         "We": "rotational (roll, pitch, yaw) at the seat", "Wc": "seat-back (x)",
         "Wf": "vertical (z), motion sickness"}
 ERROR_BAND_HZ = (0.5, 80.0)
+#: The weighting of a sensor by the axis its name ends in (ISO 2631-1 seated comfort: vertical
+#: Wk, fore-and-aft and lateral Wd, rotational We); a name ending in none of them is vertical.
+#: The one place a sensor's comfort weighting is decided (:func:`sensor_weighting`).
+SENSOR_AXIS_WEIGHTINGS = (("_pitch", "We"), ("_roll", "We"), ("_yaw", "We"),
+                          ("_fore_aft", "Wd"), ("_lateral", "Wd"))
 
 
 def check_name(name) -> dict[str, float]:
@@ -60,6 +65,16 @@ def check_name(name) -> dict[str, float]:
     if name not in WEIGHTINGS:
         raise InputError(f"weighting: unknown name {name!r} (known: {', '.join(WEIGHTINGS)})")
     return WEIGHTINGS[name]
+
+
+def sensor_weighting(sensor_name: str) -> str:
+    """The ISO 2631-1 weighting of sensor ``sensor_name`` by its axis suffix
+    (:data:`SENSOR_AXIS_WEIGHTINGS`): "We" for ``*_pitch`` (rad/s^2), "Wd" for
+    ``*_fore_aft``, "Wk" for any other (vertical, m/s^2)."""
+    for suffix, name in SENSOR_AXIS_WEIGHTINGS:
+        if sensor_name.endswith(suffix):
+            return name
+    return "Wk"
 
 
 def _corners_rad(name: str, fs_hz: float | None) -> dict[str, float]:

@@ -83,3 +83,26 @@ def test_weighted_lqg_front_lies_below_the_raw_one_at_equal_command():
     assert best["wk_rms_after_m_s2"] < out["raw_default"]["wk_rms_after_m_s2"]
     with pytest.raises(InputError, match="no effort_weight"):
         equal_power_comparison("rig-road-iso8608", "fxlms-broadband", 0)
+
+
+def test_records_weight_each_sensor_by_its_axis():
+    """The record's comfort block weights ``*_pitch`` by We (rad/s^2), the rest by Wk."""
+    from types import SimpleNamespace
+
+    from design.benchmark.record import _comfort
+    from sysid import comfort
+
+    fs, n = 1000.0, 6000
+    rng = np.random.default_rng(3)
+    off, on = rng.standard_normal((n, 2)), 0.5 * rng.standard_normal((n, 2))
+    plant = SimpleNamespace(fs_hz=fs, sensor_names=("seat_pan_heave", "seat_pan_pitch"))
+    scenario = SimpleNamespace(evaluate_s=3.0, error_sensor="seat_pan_pitch")
+    out = _comfort(scenario, plant, SimpleNamespace(segment_bounds=[(0, n)]), off, on, 1000)
+    assert out["comfort_weighting"] == {"seat_pan_heave": "Wk", "seat_pan_pitch": "We"}
+    for c, (sensor, name) in enumerate(out["comfort_weighting"].items()):
+        expected = np.sqrt(np.mean(comfort.weight(on[:, c], fs, name)[n - 3000:] ** 2))
+        assert out["wk_rms_after"][sensor] == pytest.approx(expected, rel=1e-12)
+    # We and Wk differ on white noise: the pitch value is not a Wk value under another name
+    assert out["wk_rms_after"]["seat_pan_pitch"] != pytest.approx(
+        np.sqrt(np.mean(comfort.weight(on[:, 1], fs, "Wk")[n - 3000:] ** 2)), rel=0.05)
+    assert out["comfort"]["weighting"] == "We"

@@ -20,6 +20,7 @@ import numpy as np
 
 from design import metrics
 from design.power import actuator_signals, electrical_power_w, idle_power_w, power_summary
+from sysid import comfort
 
 NO_POWER_MODEL = "none: the plant has no drive power model"
 
@@ -84,14 +85,20 @@ def _peak_results(scenario, plant, exc, off, on, switch_on) -> dict | None:
 
 
 def _comfort(scenario, plant, exc, off, on, switch_on) -> dict:
-    """Wk-weighted r.m.s. (m/s^2) and VDV (m/s^1.75) per sensor over the last steady window,
-    before and after, and the comfort gain 20 log10(before / after) of the Wk r.m.s. (dB)."""
+    """Comfort-weighted r.m.s. and VDV per sensor over the last steady window, before and after,
+    and the comfort gain 20 log10(before / after) of the weighted r.m.s. (dB). Each sensor is
+    weighted by its axis (:func:`sysid.comfort.sensor_weighting`: Wk, m/s^2 and m/s^1.75, for
+    the vertical ones; We, rad/s^2 and rad/s^1.75, for ``*_pitch``), named in
+    ``comfort_weighting``; the ``wk_`` keys hold that weighting's values."""
     fs = plant.fs_hz
     last_lo = max(exc.segment_bounds[-1][1] - int(scenario.evaluate_s * fs), switch_on)
-    out = {"wk_rms_before": {}, "wk_rms_after": {}, "vdv_before": {}, "vdv_after": {}}
+    out = {"comfort_weighting": {}, "wk_rms_before": {}, "wk_rms_after": {}, "vdv_before": {},
+           "vdv_after": {}}
     for c, sensor in enumerate(plant.sensor_names):
-        w_off = metrics.wk_filter(off[:, c], fs)[last_lo:]
-        w_on = metrics.wk_filter(on[:, c], fs)[last_lo:]
+        name = comfort.sensor_weighting(sensor)
+        w_off = metrics.comfort_filter(off[:, c], fs, name)[last_lo:]
+        w_on = metrics.comfort_filter(on[:, c], fs, name)[last_lo:]
+        out["comfort_weighting"][sensor] = name
         out["wk_rms_before"][sensor] = metrics.rms(w_off)
         out["wk_rms_after"][sensor] = metrics.rms(w_on)
         out["vdv_before"][sensor] = metrics.vdv(w_off, fs)
@@ -99,7 +106,7 @@ def _comfort(scenario, plant, exc, off, on, switch_on) -> dict:
     out["comfort_gain_db"] = {s: _gain_db(out["wk_rms_before"][s], out["wk_rms_after"][s])
                               for s in plant.sensor_names}
     e = scenario.error_sensor
-    out["comfort"] = {"weighting": "Wk", "error_sensor": e,
+    out["comfort"] = {"weighting": out["comfort_weighting"][e], "error_sensor": e,
                       "wk_rms_before_m_s2": out["wk_rms_before"][e],
                       "wk_rms_after_m_s2": out["wk_rms_after"][e],
                       "vdv_before_m_s1_75": out["vdv_before"][e],

@@ -32,7 +32,7 @@ DESIGN_INPUTS = {"step_size": "step_size", "time_constant_s": "time_constant_s",
 DRIFT_INPUTS = ("s_gain_error_db", "s_phase_error_deg")
 #: Record entries that are not metrics (the case has them) or not scalars.
 NOT_METRICS = ("scenario", "controller", "seed", "segments", "command_unit", "wall_s",
-               "power_model")
+               "comfort_weighting", "power_model")
 
 
 def design_inputs(controller: str) -> tuple[str, ...]:
