@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from design.sweep.engine import EngineOptions, run_sweep
-from design.sweep.pareto import pareto_report
+from design.sweep.pareto import metric_label, pareto_report
 from design.sweep.spec import load_sweep
 from design.sweep.summary import HEADLINE, format_summary, load_results, map_plot, sweep_report
 from fitting.errors import InputError
@@ -74,13 +74,14 @@ def _pareto(args: argparse.Namespace) -> int:
     print(shown.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     for share in report.shares:
         where = "power above idle" if share.power.startswith("control") else "total power"
-        head = (f"{share.controller}: at {share.fraction:g} x the {where} of the "
+        head = (f"{share.controller}, {metric_label(share.metric)}: at {share.fraction:g} x "
+                f"the {where} of the "
                 f"unweighted design (weight {share.unweighted_weight:g}, "
                 f"{share.unweighted_power_w:.3g} W, {share.unweighted_value:.1f} dB)")
         if share.value is None:
             print(f"{head}: not reached ({share.reason})")
         else:
-            print(f"{head}: {share.value:.1f} dB, {100 * share.share:.0f} % of its attenuation")
+            print(f"{head}: {share.value:.1f} dB, {100 * share.share:.0f} % of it")
     print("plots: " + ", ".join(str(p) for p in report.plots))
     return 0
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from design.benchmark.table import format_bound
+from design.sweep.pareto import metric_label
 
 
 @dataclass(frozen=True)
@@ -262,24 +263,32 @@ def _pareto_section(pareto: dict) -> Section:
         section.paragraphs.append(f"The effort-weight sweep was {pareto.get('reason', 'not run')}.")
         return section
     points = pd.DataFrame(pareto["points"])
-    dominated = [c for c in points.columns if c.startswith("dominated.")]
-    count = int(points[dominated].to_numpy().sum())
     section.paragraphs.append(
         f"{pareto['cases']} closed-loop cases of {pareto['spec']} ({pareto['failed']} failed): "
         "each controller designed with effort weights rho from 1e-4 (the unweighted design) to "
         "5 (cost E[e^2] + rho min|S_hat|^2 E[u^2]), electrical power from the drive model of "
-        "design/power.py over the steady window. "
-        f"{'No point is' if count == 0 else f'{count} point(s) are'} dominated by another of "
-        "the same controller.")
+        "design/power.py over the steady window; fronts of the raw attenuation (worst tone) "
+        "and of the Wk-weighted attenuation (the seat pan's Wk r.m.s., before over after).")
+    for metric in (c.split(".", 1)[1] for c in points.columns if c.startswith("dominated.")):
+        beaten = points[points[f"dominated.{metric}"].astype(bool)]
+        margin = points.get(f"dominated_by_db.{metric}")
+        section.paragraphs.append(
+            f"{metric_label(metric)}: no point is dominated by another of the same "
+            "controller." if beaten.empty else
+            f"{metric_label(metric)}: {len(beaten)} point(s) dominated by another of the same "
+            f"controller (" + ", ".join(f"{r['controller']} rho {r['effort_weight']:g}"
+                                        for _, r in beaten.iterrows())
+            + (f"; by at most {margin[beaten.index].max():.2f} dB" if margin is not None
+               else "") + ").")
     for share in pareto["shares"]:
         where = "power above idle" if share["power"].startswith("control") else "total power"
-        head = (f"{share['controller']} at {share['fraction']:g} x the {where} of the "
-                f"unweighted design ({share['unweighted_power_w']:.3g} W, "
-                f"{share['unweighted_value']:.1f} dB)")
+        head = (f"{share['controller']}, {metric_label(share['metric'])}, at "
+                f"{share['fraction']:g} x the {where} of the unweighted design "
+                f"({share['unweighted_power_w']:.3g} W, {share['unweighted_value']:.1f} dB)")
         section.paragraphs.append(
             f"{head}: not reached ({share['reason']})." if share["share"] is None or
             pd.isna(share["share"]) else
-            f"{head}: {share['value']:.1f} dB, {100 * share['share']:.0f} % of its attenuation.")
+            f"{head}: {share['value']:.1f} dB, {100 * share['share']:.0f} % of it.")
     section.tables.append(("Cases and Pareto dominance", points))
     section.figures.extend((Path(p).stem, _read_png(p)) for p in pareto["plots"])
     return section

@@ -9,8 +9,9 @@ the other monotonically when no point is dominated (:func:`dominated_points`).
 smallest weight of the sweep), linearly in power between front points.
 
 The metrics are :data:`PARETO_METRICS` (columns of the sweep's rows, larger is better): the
-raw attenuation at the error sensor (the summary's worst tone); a further attenuation (e.g.
-a comfort-weighted one) is one more entry there, and every function takes the metric by name.
+raw attenuation at the error sensor (the summary's worst tone) and the comfort-weighted one
+(:data:`WEIGHTED`, the Wk-weighted r.m.s. reduction over the whole band); every function
+takes the metric by name.
 Power is :data:`POWER` (W, the drives' electrical power over the steady windows) or
 :data:`CONTROL_POWER`, that power less the drives' idle power (what the control costs).
 """
@@ -30,9 +31,12 @@ POWER = "electrical_power_mean_w"
 IDLE = "electrical_power_idle_w"
 CONTROL_POWER = "control_power_w"
 WEIGHT = "effort_weight"
-#: Attenuation metrics a front is drawn for (dB, larger is better). A Wk-weighted attenuation
-#: column of the rows joins here.
-PARETO_METRICS = (HEADLINE,)
+#: The comfort-weighted attenuation at the error sensor (dB): the record's ``comfort.gain_db``,
+#: 20 log10 of the weighted r.m.s. before over after (the sensor's ISO 2631-1 weighting, Wk at
+#: the seat pan; :func:`sysid.comfort.sensor_weighting`), every sweep row's column.
+WEIGHTED = "comfort.gain_db"
+#: Attenuation metrics a front is drawn for (dB, larger is better): raw and weighted.
+PARETO_METRICS = (HEADLINE, WEIGHTED)
 
 
 def pareto_points(frame: pd.DataFrame, metrics=PARETO_METRICS) -> pd.DataFrame:
@@ -62,6 +66,24 @@ def dominated_mask(power_w, value) -> np.ndarray:
     no_worse = (p[None, :] <= p[:, None]) & (v[None, :] >= v[:, None])
     better = (p[None, :] < p[:, None]) | (v[None, :] > v[:, None])
     return np.any(no_worse & better, axis=1)
+
+
+def dominance_margin(power_w, value) -> np.ndarray:
+    """By how much (the metric's unit) each point is beaten: the largest value - this value
+    over the points with no more power and no less value (0 for a point not dominated, and for
+    one beaten only in power)."""
+    p = np.asarray(power_w, dtype=float)
+    v = np.asarray(value, dtype=float)
+    beaten = dominated_mask(p, v)
+    no_worse = (p[None, :] <= p[:, None]) & (v[None, :] >= v[:, None])
+    gap = np.where(no_worse, v[None, :] - v[:, None], 0.0).max(axis=1)
+    return np.where(beaten, gap, 0.0)
+
+
+def metric_label(metric: str) -> str:
+    """How the report names a metric of :data:`PARETO_METRICS`."""
+    return {HEADLINE: "attenuation (worst tone)",
+            WEIGHTED: "Wk-weighted attenuation"}.get(metric, metric)
 
 
 def dominated_points(points: pd.DataFrame, metric: str = HEADLINE) -> pd.DataFrame:
@@ -152,7 +174,7 @@ def pareto_plot(points: pd.DataFrame, path: str | Path, metrics=PARETO_METRICS,
                             xytext=(3, 3), textcoords="offset points")
         ax.set_xlabel("mean electrical power (W)" if power == POWER
                       else "electrical power above idle (W)")
-        ax.set_ylabel(f"{metric} (dB)")
+        ax.set_ylabel(f"{metric_label(metric)} (dB)")
         ax.set_title("attenuation against power (labels: effort weight)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
@@ -177,7 +199,8 @@ class ParetoReport:
 
 def pareto_report(out: str | Path, folder: str | Path, fraction: float = 0.5,
                   metrics=PARETO_METRICS) -> ParetoReport:
-    """Read the sweep in ``out``; mark dominated points, read each front at ``fraction`` of
+    """Read the sweep in ``out``; mark dominated points (``dominated.<metric>``, and by how
+    many dB, ``dominated_by_db.<metric>``), read each front at ``fraction`` of
     the unweighted design's power (total and above idle) and write ``pareto.png`` and
     ``pareto_control_power.png`` into ``folder``."""
     from design.sweep.summary import load_results
@@ -186,6 +209,10 @@ def pareto_report(out: str | Path, folder: str | Path, fraction: float = 0.5,
     points = pareto_points(frame, metrics)
     for metric in metrics:
         points[f"dominated.{metric}"] = dominated_points(points, metric)["dominated"]
+        points[f"dominated_by_db.{metric}"] = 0.0
+        for _, part in points.groupby("controller"):
+            points.loc[part.index, f"dominated_by_db.{metric}"] = dominance_margin(
+                part[POWER], part[metric])
     shares = tuple(share_at_power(points, c, fraction, m, p)
                    for c in sorted(points["controller"].unique())
                    for m in metrics for p in (POWER, CONTROL_POWER))
