@@ -15,13 +15,20 @@ the effort weight (design.benchmark.comfort.equal_power_comparison, rho 1e-3 ...
 Wk-weighted LQG reaches 0.302 m/s^2 (rho 0.1) at 0.4716 V, no more than the raw default's
 0.4719 V: +0.66 dB at equal command (and at equal electrical power, 29.15 W against 29.41 W),
 and at least +0.65 dB over every raw point the weighted front reaches. The broadband FXLMS
-has no effort weight; its measured shortfall is explained in the README.
+(no effort weight: its leakage, 1e-6 ... 3e-3, traces the fronts) stays below: the weighted
+front reaches 0.4465 m/s^2 (leakage 3e-4, 0.0918 V) at no more than the raw default's 0.1215 V,
+-0.41 dB; -0.42 to -0.16 dB against the 5 raw points it reaches. Why: README.
 """
 
 import numpy as np
 import pytest
 
-from design.benchmark.comfort import comfort_comparison, equal_power_comparison, front_value_at
+from design.benchmark.comfort import (
+    LEAKAGE_GRID,
+    comfort_comparison,
+    equal_power_comparison,
+    front_value_at,
+)
 from fitting.errors import InputError
 
 
@@ -83,6 +90,17 @@ def test_weighted_lqg_front_lies_below_the_raw_one_at_equal_command():
     assert best["wk_rms_after_m_s2"] < out["raw_default"]["wk_rms_after_m_s2"]
     with pytest.raises(InputError, match="no effort_weight"):
         equal_power_comparison("rig-road-iso8608", "fxlms-broadband", 0)
+
+
+def test_weighted_broadband_fxlms_stays_above_the_raw_front():
+    """The shortfall, on fronts over the leakage: at no more command the weighted broadband
+    FXLMS is less comfortable than the raw one (measured -0.41 dB; -0.42 to -0.16 dB)."""
+    out = equal_power_comparison("rig-road-iso8608", "fxlms-broadband", 0, option="leakage",
+                                 values=LEAKAGE_GRID)
+    print({k: v for k, v in out.items() if k != "points"})
+    assert out["comfort_gain_at_equal_command_db"] < 0.0
+    assert out["largest_gain_on_raw_front_db"] < 0.0 and out["raw_points_compared"] >= 4
+    assert all(r["watchdog_events"] == 0 for r in out["points"]["weighted"])
 
 
 def test_records_weight_each_sensor_by_its_axis():

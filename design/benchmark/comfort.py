@@ -10,13 +10,15 @@ one) (dB, positive = the weighted design is more comfortable).
 
 The same effort weight does not give the two designs the same command power (the weighted
 cost's error term is another quantity), so "lower weighted r.m.s. at no more command power"
-is read on fronts: :func:`equal_power_comparison` runs both designs at every effort weight of
-a grid (kinds with the ``effort_weight`` option), keeps each design's front (the points that
+is read on fronts: :func:`equal_power_comparison` runs both designs at every value of a grid
+of the option that trades error for command (``effort_weight``, :data:`EFFORT_GRID`; for the
+broadband FXLMS, which has none, its ``leakage``, :data:`LEAKAGE_GRID`, the leaky update being
+the gradient step of E[e^2] + (gamma / mu) |w|^2), keeps each design's front (the points that
 no other point of that design beats in both Wk r.m.s. and command mean square), and reads the
 weighted front at the command mean square of every raw point: the least Wk r.m.s. it reaches
 at no more command mean square (linear interpolation between the two front points around it;
 above the front's most powerful point, that point's). The headline is the gain at the raw
-design's default effort weight; the least gain over the raw points the weighted front spans
+design's default options; the least gain over the raw points the weighted front spans
 says whether the weighted front lies below the raw one everywhere it reaches.
 """
 
@@ -35,6 +37,9 @@ from fitting.errors import InputError
 #: decade over the weights where the LQG's command on the road changes (1e-3: unchanged from
 #: the default to 0.1 %; 1: 22 % less command).
 EFFORT_GRID = (1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
+#: The leakage grid (per sample) for the broadband FXLMS: from its default (1e-6) to where the
+#: command on the road is down to a third (3e-3).
+LEAKAGE_GRID = (1e-6, 1e-5, 1e-4, 3e-4, 1e-3, 3e-3)
 
 
 def _summary(record: dict) -> dict:
@@ -96,32 +101,36 @@ def front_value_at(power, value, target: float) -> float | None:
 
 
 def equal_power_comparison(scenario: str | Scenario, controller: str, seed: int = 0,
-                           weighting: str = "Wk", effort_weights=EFFORT_GRID) -> dict:
+                           weighting: str = "Wk", option: str = "effort_weight",
+                           values=EFFORT_GRID) -> dict:
     """The weighted design's Wk r.m.s. at the raw design's command power (module docstring).
 
-    Returns the points of both designs (effort weight, Wk r.m.s. in m/s^2, command r.m.s. in
+    Both designs run at each of ``values`` of design ``option`` (positive numbers, e.g.
+    ``option="leakage", values=LEAKAGE_GRID`` for ``fxlms-broadband``). Returns the points of
+    both designs (the option's value, Wk r.m.s. in m/s^2, command r.m.s. in
     the command unit, electrical power in W), the raw default design's point, the weighted
     comfort gain (dB) of the weighted front at no more than its command mean square (and at no
-    more than its electrical power, None without a drive power model), and the least gain at
-    equal command over the raw points (those the weighted front reaches down to).
+    more than its electrical power, None without a drive power model), and the least and the
+    largest gain at equal command over the raw points (those the weighted front reaches down
+    to).
     """
     scenario = resolve_scenario(scenario)
     options = controller_kind(controller).options
-    if "effort_weight" not in {f.name for f in dataclasses.fields(options)}:
-        raise InputError(f"equal_power_comparison: {controller!r} has no effort_weight option")
-    weights = [float(w) for w in effort_weights]
-    if len(weights) < 2 or not all(np.isfinite(w) and w > 0 for w in weights):
-        raise InputError("equal_power_comparison: effort_weights must be two or more "
-                         "positive numbers")
+    if option not in {f.name for f in dataclasses.fields(options)}:
+        raise InputError(f"equal_power_comparison: {controller!r} has no {option} option")
+    grid = [float(v) for v in values]
+    if len(grid) < 2 or not all(np.isfinite(v) and v > 0 for v in grid):
+        raise InputError("equal_power_comparison: values must be two or more positive "
+                         "numbers")
     plant = scenario_plant(scenario)
     base_rms = float(np.std(base_signal(scenario, seed, plant.fs_hz).base_m_s2))
     points = {}
     for key, value in (("raw", None), ("weighted", weighting)):
         rows = []
-        for rho in weights:
+        for v in grid:
             summary = _summary(_run(scenario, controller, seed, base_rms,
-                                    {"comfort_weighting": value, "effort_weight": rho}))
-            rows.append({"effort_weight": rho, **summary})
+                                    {"comfort_weighting": value, option: v}))
+            rows.append({option: v, **summary})
         points[key] = rows
     default = _summary(_run(scenario, controller, seed, base_rms, {}))
     w_value = [r["wk_rms_after_m_s2"] for r in points["weighted"]]
@@ -138,9 +147,11 @@ def equal_power_comparison(scenario: str | Scenario, controller: str, seed: int 
     if default["electrical_power_mean_w"] is not None:
         electrical = gain_at(default, lambda row: row["electrical_power_mean_w"])
     return {"scenario": scenario.name, "controller": controller, "seed": int(seed),
-            "weighting": weighting, "command_unit": plant.command_unit, "points": points,
+            "weighting": weighting, "option": option, "command_unit": plant.command_unit,
+            "points": points,
             "raw_default": default,
             "comfort_gain_at_equal_command_db": gain_at(default, command),
             "comfort_gain_at_equal_electrical_power_db": electrical,
             "least_gain_on_raw_front_db": min(gains) if gains else None,
+            "largest_gain_on_raw_front_db": max(gains) if gains else None,
             "raw_points_compared": len(gains)}
