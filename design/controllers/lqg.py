@@ -222,28 +222,50 @@ def closed_loop_radius(coefficients: dict) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(np.vstack([top, bottom])))))
 
 
+def square_a(coefficients: dict, where: str) -> np.ndarray:
+    """The coefficients' state matrix A, checked finite and square."""
+    a = finite_array(coefficients.get("A"), f"{where}.A", ndim=2)
+    if a.shape != (a.shape[0], a.shape[0]):
+        raise InputError(f"{where}.A: must be square, got shape {a.shape}")
+    return a
+
+
+def check_plant_order(coefficients: dict, n: int, where: str) -> int:
+    """The coefficients' ``plant_order``, an integer in 1..n (n the model order)."""
+    n_p = coefficients.get("plant_order")
+    if isinstance(n_p, bool) or not isinstance(n_p, int) or not 0 < n_p <= n:
+        raise InputError(f"{where}.plant_order: must be an integer in 1..{n}, got {n_p!r}")
+    return n_p
+
+
+def check_predictor_gain(l_gain: np.ndarray, a: np.ndarray, m_gain: np.ndarray,
+                         where: str) -> None:
+    """InputError unless the predictor gain L is A M (to 1e-9 of L's scale)."""
+    if np.max(np.abs(l_gain - a @ m_gain)) > 1e-9 * (1 + np.max(np.abs(l_gain))):
+        raise InputError(f"{where}.L: is not A M (the predictor form of the filter gain M)")
+
+
+def check_loop_radius(radius: float, where: str) -> float:
+    """InputError unless the closed loop's spectral radius is below 1 (``STABILITY_MARGIN``)."""
+    if not radius < STABILITY_MARGIN:
+        raise InputError(f"{where}: the LQG closed loop is unstable (spectral radius "
+                         f"{radius:.6g} >= 1)")
+    return radius
+
+
 def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
     """Return (params, state, estimate (lo, hi)) for a ``lqg`` controller; checks stability."""
-    a = finite_array(coefficients.get("A"), f"{where}.A", ndim=2)
+    a = square_a(coefficients, where)
     n = a.shape[0]
-    if a.shape != (n, n):
-        raise InputError(f"{where}.A: must be square, got shape {a.shape}")
     vectors = {}
     for key in ("B", "C", "D", "M", "K", "L"):
         shape = (1,) if key == "D" else (n,)
         vectors[key] = finite_array(coefficients.get(key), f"{where}.{key}", shape=shape)
     if vectors["D"][0] != 0.0:
         raise InputError(f"{where}.D: must be 0 (the runtime loop is strictly causal)")
-    n_p = coefficients.get("plant_order")
-    if isinstance(n_p, bool) or not isinstance(n_p, int) or not 0 < n_p <= n:
-        raise InputError(f"{where}.plant_order: must be an integer in 1..{n}, got {n_p!r}")
-    if np.max(np.abs(vectors["L"] - a @ vectors["M"])) > 1e-9 * (1 + np.max(np.abs(vectors["L"]))):
-        raise InputError(f"{where}.L: is not A M (the predictor form of the filter gain M)")
-    radius = closed_loop_radius(coefficients)
-    if not radius < STABILITY_MARGIN:
-        raise InputError(
-            f"{where}: the LQG closed loop is unstable (spectral radius {radius:.6g} >= 1)"
-        )
+    check_plant_order(coefficients, n, where)
+    check_predictor_gain(vectors["L"], a, vectors["M"], where)
+    check_loop_radius(closed_loop_radius(coefficients), where)
     check_weighting(coefficients.get("comfort_weighting"), f"{where}.comfort_weighting")
     params = np.concatenate(
         [
@@ -354,18 +376,17 @@ def _weighted_model(a, a_lqr, b, c, m, weighting):
 
 # ----------------------------------------------------------------------------- registry
 @dataclass(frozen=True)
-class LqgOptions(DesignOptions):
-    """Design options of the LQG baseline.
+class LqgOptionFields(DesignOptions):
+    """The design options the LQG baselines (``lqg``, ``lqg-mc``) share.
 
     Attributes
     ----------
     frequencies_hz : tones of the disturbance model (None: a broadband model from P).
     time_constant_s : sets the oscillators' process noise, q = (1 / (tau fs))^2 (s).
-    effort_weight : rho > 0, the weight of command power: r = rho min|S(f_k)|^2
-        (:mod:`design.controllers.effort`).
-    reference_rms : base r.m.s. (m/s^2) of the broadband disturbance model.
+    effort_weight : rho > 0, the weight of command power in the LQR's r (the kind's rule).
+    reference_rms : base r.m.s. (m/s^2, per base channel) of the broadband disturbance model.
     comfort_weighting : None (cost on the raw error) or an ISO 2631-1 weighting name of
-        :mod:`sysid.comfort` ("Wk", "We", "Wd", ...): cost on the weighted error.
+        :mod:`sysid.comfort` ("Wk", "We", "Wd", ...): cost on the weighted error(s).
     """
 
     frequencies_hz: tuple[float, ...] | None = None
@@ -375,23 +396,42 @@ class LqgOptions(DesignOptions):
     comfort_weighting: str | None = None
 
 
+@dataclass(frozen=True)
+class LqgOptions(LqgOptionFields):
+    """Design options of the LQG baseline (the fields of :class:`LqgOptionFields`);
+    ``effort_weight`` rho sets r = rho min|S(f_k)|^2 (:mod:`design.controllers.effort`)."""
+
+
+def design_with_options(design_function, secondary, primary, options: LqgOptionFields):
+    """``design_function`` (:func:`design_lqg` or ``design_lqg_mc``) with ``options``."""
+    return design_function(secondary, primary, options.frequencies_hz,
+                           time_constant_s=options.time_constant_s,
+                           effort_weight=options.effort_weight,
+                           reference_rms=options.reference_rms,
+                           comfort_weighting=options.comfort_weighting)
+
+
 def design(secondary, primary, options: LqgOptions) -> tuple[dict, dict]:
     """Registry entry: :func:`design_lqg` with ``options``."""
-    return design_lqg(secondary, primary, options.frequencies_hz,
-                      time_constant_s=options.time_constant_s,
-                      effort_weight=options.effort_weight,
-                      reference_rms=options.reference_rms,
-                      comfort_weighting=options.comfort_weighting)
+    return design_with_options(design_lqg, secondary, primary, options)
+
+
+def default_weight_limit(coefficients: dict, options: LqgOptionFields) -> float:
+    """Watchdog bound of the state estimates: 1e3 (error limit + command limit)."""
+    return 1e3 * (options.error_limit + options.command_limit)
+
+
+def benchmark_options(options_type, scenario, plant, base_rms_m_s2: float):
+    """The tones of a scenario's first segment, at the plant's command limit."""
+    return options_type(command_limit=float(plant.command_limit),
+                        frequencies_hz=tuple(scenario.segments[0].frequencies_hz))
 
 
 KIND = register_controller(ControllerKind(
     name="lqg", code=CODE, build=build, design=design, options=LqgOptions, kernel=lqg_kernel,
     uses_reference=False, tracks_frequency=lambda options: False,
-    default_weight_limit=lambda coefficients, options: 1e3 * (options.error_limit
-                                                             + options.command_limit),
-    benchmark_options=lambda scenario, plant, base_rms_m_s2: LqgOptions(
-        command_limit=float(plant.command_limit),
-        frequencies_hz=tuple(scenario.segments[0].frequencies_hz)),
+    default_weight_limit=default_weight_limit,
+    benchmark_options=lambda *args: benchmark_options(LqgOptions, *args),
     coefficients_schema={"$ref": "#/$defs/lqg"},
     description="LQG baseline: Kalman filter on an ERA model of S with tone oscillators",
 ))

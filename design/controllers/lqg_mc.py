@@ -51,8 +51,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from design.controllers import lqg, multichannel, rules
 from design.controllers import lqg_mc_model as model
-from design.controllers import multichannel, rules
 from design.controllers.common import (
     P_NCMD,
     P_NERR,
@@ -66,7 +66,7 @@ from design.controllers.common import (
 )
 from design.controllers.fxlms_mc_kernel import errors_ok
 from design.controllers.lqg import DEFAULT_EFFORT_WEIGHT, LQR_DAMPING, STABILITY_MARGIN, oscillators
-from design.controllers.registry import ControllerKind, DesignOptions, register_controller
+from design.controllers.registry import ControllerKind, register_controller
 from design.controllers.weighting import (
     check_weighting,
     gain_at,
@@ -137,10 +137,8 @@ def _count(value, field: str) -> int:
 
 def _matrices(coefficients: dict, where: str) -> dict:
     """The named matrices, checked against error_count, command_count and the order n."""
-    a = finite_array(coefficients.get("A"), f"{where}.A", ndim=2)
+    a = lqg.square_a(coefficients, where)
     n = a.shape[0]
-    if a.shape != (n, n):
-        raise InputError(f"{where}.A: must be square, got shape {a.shape}")
     n_err = _count(coefficients.get("error_count"), f"{where}.error_count")
     n_cmd = _count(coefficients.get("command_count"), f"{where}.command_count")
     shapes = {"B": (n, n_cmd), "C": (n_err, n), "D": (n_err, n_cmd), "M": (n, n_err),
@@ -159,14 +157,10 @@ def _matrices(coefficients: dict, where: str) -> dict:
 def _check_model(coefficients: dict, mats: dict, fs_hz: float, where: str) -> float:
     """Conditioning of the plant model at the targets and the closed-loop radius."""
     n = mats["A"].shape[0]
-    n_p = coefficients.get("plant_order")
-    if isinstance(n_p, bool) or not isinstance(n_p, int) or not 0 < n_p <= n:
-        raise InputError(f"{where}.plant_order: must be an integer in 1..{n}, got {n_p!r}")
+    n_p = lqg.check_plant_order(coefficients, n, where)
     if np.any(mats["D"] != 0.0):
         raise InputError(f"{where}.D: must be 0 (the runtime loop is strictly causal)")
-    scale = 1 + np.max(np.abs(mats["L"]))
-    if np.max(np.abs(mats["L"] - mats["A"] @ mats["M"])) > 1e-9 * scale:
-        raise InputError(f"{where}.L: is not A M (the predictor form of the filter gain M)")
+    lqg.check_predictor_gain(mats["L"], mats["A"], mats["M"], where)
     a_s, b_s, c_s = mats["A"][:n_p, :n_p], mats["B"][:n_p], mats["C"][:, :n_p]
     if coefficients.get("disturbance_model") == "tones":
         f = rules.check_frequencies(coefficients.get("frequencies_hz"), fs_hz,
@@ -177,11 +171,7 @@ def _check_model(coefficients: dict, mats: dict, fs_hz: float, where: str) -> fl
         raise InputError(f"{where}.disturbance_model: must be 'tones' or 'broadband', got "
                          f"{coefficients.get('disturbance_model')!r}")
     controller = model.controller_matrices(mats["A"], mats["B"], mats["C"], mats["M"], mats["K"])
-    radius = model.loop_radius(a_s, b_s, c_s, controller)
-    if not radius < STABILITY_MARGIN:
-        raise InputError(f"{where}: the LQG closed loop is unstable (spectral radius "
-                         f"{radius:.6g} >= 1)")
-    return radius
+    return lqg.check_loop_radius(model.loop_radius(a_s, b_s, c_s, controller), where)
 
 
 def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
@@ -305,43 +295,22 @@ def design_lqg_mc(secondary, primary=None, frequencies_hz=None, *,
 
 # ----------------------------------------------------------------------------- registry
 @dataclass(frozen=True)
-class LqgMcOptions(DesignOptions):
-    """Design options of the multichannel LQG baseline.
-
-    Attributes
-    ----------
-    frequencies_hz : tones of the disturbance model (None: a broadband model from P).
-    time_constant_s : sets the oscillators' process noise, q = (1 / (tau fs))^2 (s).
-    effort_weight : rho > 0, the weight of command power: R = rho min sigma_min(S(f_k))^2 I.
-    reference_rms : base r.m.s. (m/s^2, per base channel) of the broadband disturbance model.
-    comfort_weighting : None (cost on the raw errors) or an ISO 2631-1 weighting name of
-        :mod:`sysid.comfort` applied to every error channel.
-    """
-
-    frequencies_hz: tuple[float, ...] | None = None
-    time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S
-    effort_weight: float = DEFAULT_EFFORT_WEIGHT
-    reference_rms: float = 1.0
-    comfort_weighting: str | None = None
+class LqgMcOptions(lqg.LqgOptionFields):
+    """Design options of the multichannel LQG baseline (the fields of
+    :class:`design.controllers.lqg.LqgOptionFields`, per base channel and applied to every
+    error channel); ``effort_weight`` rho sets R = rho min sigma_min(S(f_k))^2 I."""
 
 
 def design(secondary, primary, options: LqgMcOptions) -> tuple[dict, dict]:
     """Registry entry: :func:`design_lqg_mc` with ``options``."""
-    return design_lqg_mc(secondary, primary, options.frequencies_hz,
-                         time_constant_s=options.time_constant_s,
-                         effort_weight=options.effort_weight,
-                         reference_rms=options.reference_rms,
-                         comfort_weighting=options.comfort_weighting)
+    return lqg.design_with_options(design_lqg_mc, secondary, primary, options)
 
 
 KIND = register_controller(ControllerKind(
     name="lqg-mc", code=CODE, build=build, design=design, options=LqgMcOptions,
     kernel=lqg_mc_kernel, uses_reference=False, tracks_frequency=lambda options: False,
-    default_weight_limit=lambda coefficients, options: 1e3 * (options.error_limit
-                                                             + options.command_limit),
-    benchmark_options=lambda scenario, plant, base_rms_m_s2: LqgMcOptions(
-        command_limit=float(plant.command_limit),
-        frequencies_hz=tuple(scenario.segments[0].frequencies_hz)),
+    default_weight_limit=lqg.default_weight_limit,
+    benchmark_options=lambda *args: lqg.benchmark_options(LqgMcOptions, *args),
     coefficients_schema={"$ref": "#/$defs/lqg_mc"},
     description="multichannel LQG baseline: Kalman filter on all errors, LQR on all commands",
     channels="multi",
