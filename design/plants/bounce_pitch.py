@@ -13,7 +13,6 @@ into the pan centre's heave and pitch (the kernel's derived sensors ``seat_pan_h
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,21 +33,21 @@ from design.plants.bounce_pitch_kernel import (
     state_size,
 )
 from design.plants.rig_twin import (
-    FS_HZ,
     IDENTIFICATION_COMMAND_RMS_N,
-    REALISMS,
     _check_seat_couplings,
-    _empty_seat,
     _mass_schedule,
     _realism_parameters,
-    _resolve_occupant,
     _scalar_parameters,
+    checked_realism,
+    head_vector,
     load_rig_parameters,
+    plant_fields,
+    read_toml,
+    resolved_occupant,
     sensor_volts_per_m_s2,
     xpc_variance_v2,
 )
 from design.plants.rig_twin_kernel import (
-    RP_AAF,
     RP_CV,
     RP_DAC_MAX,
     RP_DT,
@@ -58,15 +57,10 @@ from design.plants.rig_twin_kernel import (
     RP_FPEAK,
     RP_GAIN,
     RP_MS,
-    RP_NOISE,
     RP_NSUB,
     RP_TAUACT,
-    RX_RNG,
-    RX_SAT,
-    RX_STOP,
 )
 from design.plants.table import table_parameters
-from design.power import drive_power
 from fitting.errors import InputError
 
 BOUNCE_PITCH_TOML = Path(__file__).with_name("bounce_pitch.toml")
@@ -112,11 +106,7 @@ def heave_pitch(front, rear, geometry: PanGeometry):
 
 def load_pitch_parameters(path=None) -> dict:
     """Read ``bounce_pitch.toml`` (default: the shipped one beside this module)."""
-    toml_path = Path(path) if path is not None else BOUNCE_PITCH_TOML
-    try:
-        return tomllib.loads(toml_path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{toml_path}: not valid TOML ({error})") from None
+    return read_toml(Path(path) if path is not None else BOUNCE_PITCH_TOML)
 
 
 def pan_geometry(pitch_cfg: dict, seat_mass_kg: float) -> PanGeometry:
@@ -203,12 +193,7 @@ def _parameter_vector(cfg: dict, occ: Occupant, empty: bool, head: dict[int, flo
     body = occ.system
     n = body.mass_kg.shape[0]
     sus = cfg["suspension"]
-    params = np.zeros(BP_ARRAYS)
-    params[RP_GAIN] = 1.0
-    for key, value in head.items():
-        params[key] = value
-    b, a = scipy.signal.butter(2, float(cfg["measurement"]["antialias_cutoff_hz"]), fs=fs_hz)
-    params[RP_AAF:RP_AAF + 5] = [b[0], b[1], b[2], a[1], a[2]]
+    params = head_vector(cfg, head, BP_ARRAYS, fs_hz)
     params[BP_X:BP_X + len(GEOMETRY_KEYS)] = geometry.positions()
     span = geometry.sensor_front_x_m - geometry.sensor_rear_x_m
     params[BP_HEAVE_W:BP_HEAVE_W + 2] = [-geometry.sensor_rear_x_m / span,
@@ -299,18 +284,10 @@ def rig_twin_pitch(
     """
     cfg = config or load_rig_parameters()
     pitch_cfg = pitch_config or load_pitch_parameters()
-    fs_hz = float(cfg.get("fs_hz", FS_HZ))
-    if int(cfg["measurement"]["converter_delay_samples"]) != 1:
-        raise InputError("rig_twin.toml: converter_delay_samples must be 1 (one-sample delay)")
-    occ = _resolve_occupant(occupant, occupant_parameters, cfg)
-    empty = occ is None
-    occ = _empty_seat() if empty else occ
+    fs_hz, occ, empty = resolved_occupant(cfg, occupant, occupant_parameters)
     _check_seat_couplings(occ)
     schedule = _mass_schedule(occ, empty, occupant_mass_kg, None, cfg, fs_hz)
-    realism = str(cfg.get("realism", "validated")) if realism is None else realism
-    if realism not in REALISMS:
-        raise InputError(f"rig-twin-pitch: realism must be one of {', '.join(REALISMS)}, "
-                         f"got {realism!r}")
+    realism = checked_realism(cfg, realism, "rig-twin-pitch")
     validated = realism == "validated"
     head = _head_parameters(cfg, occ, schedule, measurement_noise, validated, fs_hz)
     geometry = pan_geometry(pitch_cfg, head[RP_MS])
@@ -327,25 +304,18 @@ def rig_twin_pitch(
         code=0,
         fs_hz=fs_hz,
         sensor_names=SENSORS,
-        command_unit=str(cfg["validated"]["command_unit"]) if validated else "N",
         command_limit=limit,
         kernel=bounce_pitch_kernel,
         params=_parameter_vector(cfg, occ, empty, head, geometry, schedule[0], fs_hz),
         initial_state=np.zeros(state_size(n)),
-        identification_command_rms=(
-            math.sqrt(xpc_variance_v2(cfg, "identification_noise_variance")) if validated
-            else IDENTIFICATION_COMMAND_RMS_N / len(COMMAND_NAMES)),
-        identification_base_rms=1.0,
-        sensor_noise_rms=head[RP_NOISE],
         online_noise_variance=facts.get("online_noise_variance"),
         table=table,
-        noise_state_index=misc + RX_RNG,
-        counter_index={"saturated_samples": misc + RX_SAT, "end_stop_samples": misc + RX_STOP},
         # each actuator: its own force state x[m - 2 + k] (all of it) and the stroke velocity
         # z' + x_a theta' the kernel keeps for it; the drives of the rig twin's [power]
         actuator_states=tuple((4 + 2 * n + k, misc + BX_VSTROKE + k, 1.0)
                               for k in range(len(COMMAND_NAMES))),
-        drive_power=drive_power(cfg["power"], "rig_twin.toml [power]"),
+        **plant_fields(cfg, head, validated, misc,
+                       IDENTIFICATION_COMMAND_RMS_N / len(COMMAND_NAMES)),
         description={
             "occupant": "empty" if empty else occ.name,
             "occupant_mass_kg": 0.0 if empty else schedule[0] * occ.total_mass_kg,

@@ -115,13 +115,17 @@ def _mass_scaled(a: np.ndarray, n: int, scale: float) -> np.ndarray:
     return out
 
 
-def load_rig_parameters(path=None) -> dict:
-    """Read the rig-twin TOML (default: the shipped ``rig_twin.toml`` beside this module)."""
-    toml_path = Path(path) if path is not None else RIG_TWIN_TOML
+def read_toml(toml_path: Path) -> dict:
+    """Parse a plant's TOML file; InputError (one line) if it is not valid TOML."""
     try:
         return tomllib.loads(toml_path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"{toml_path}: not valid TOML ({error})") from None
+
+
+def load_rig_parameters(path=None) -> dict:
+    """Read the rig-twin TOML (default: the shipped ``rig_twin.toml`` beside this module)."""
+    return read_toml(Path(path) if path is not None else RIG_TWIN_TOML)
 
 
 def dummy_occupant(config: dict | None = None) -> Occupant:
@@ -173,6 +177,26 @@ def _body_index(occupant: Occupant, name: str) -> int:
     if name not in names:
         raise InputError(f"occupant {occupant.name}: has no body {name!r} for a sensor")
     return names.index(name)
+
+
+def resolved_occupant(cfg: dict, occupant, occupant_parameters) -> tuple[float, Occupant, bool]:
+    """(fs_hz, occupant, empty) of a rig twin built from ``cfg`` (``rig_twin.toml``): the
+    converter delay checked, the empty seat's placeholder occupant when ``occupant`` is None."""
+    fs_hz = float(cfg.get("fs_hz", FS_HZ))
+    if int(cfg["measurement"]["converter_delay_samples"]) != 1:
+        raise InputError("rig_twin.toml: converter_delay_samples must be 1 (one-sample delay)")
+    occ = _resolve_occupant(occupant, occupant_parameters, cfg)
+    empty = occ is None
+    return fs_hz, _empty_seat() if empty else occ, empty
+
+
+def checked_realism(cfg: dict, realism: str | None, plant_name: str) -> str:
+    """The realism asked for (default: the TOML's ``realism``), one of ``REALISMS``."""
+    realism = str(cfg.get("realism", "validated")) if realism is None else realism
+    if realism not in REALISMS:
+        raise InputError(f"{plant_name}: realism must be one of {', '.join(REALISMS)}, "
+                         f"got {realism!r}")
+    return realism
 
 
 def _resolve_occupant(occupant, occupant_parameters, cfg) -> Occupant | None:
@@ -297,6 +321,36 @@ def _realism_parameters(cfg: dict, measurement_noise: bool) -> dict[int, float]:
     }
 
 
+def head_vector(cfg: dict, head: dict[int, float], size: int, fs_hz: float) -> np.ndarray:
+    """The first ``size`` parameter slots: the ``head`` slots (unit drive gain unless given)
+    and the anti-aliasing filter's coefficients at ``RP_AAF``."""
+    params = np.zeros(size)
+    params[RP_GAIN] = 1.0
+    for key, value in head.items():
+        params[key] = value
+    b, a = scipy.signal.butter(2, float(cfg["measurement"]["antialias_cutoff_hz"]), fs=fs_hz)
+    params[RP_AAF:RP_AAF + 5] = [b[0], b[1], b[2], a[1], a[2]]
+    return params
+
+
+def plant_fields(cfg: dict, head: dict[int, float], validated: bool, misc: int,
+                 identification_command_rms_n: float) -> dict:
+    """The :class:`Plant` fields a rig twin takes from ``rig_twin.toml`` and its head slots
+    alike (command unit, identification, noise, counters, drive power); ``misc`` is the
+    offset of its bookkeeping states."""
+    return {
+        "command_unit": str(cfg["validated"]["command_unit"]) if validated else "N",
+        "identification_command_rms": (
+            math.sqrt(xpc_variance_v2(cfg, "identification_noise_variance")) if validated
+            else identification_command_rms_n),
+        "identification_base_rms": 1.0,
+        "sensor_noise_rms": head[RP_NOISE],
+        "noise_state_index": misc + RX_RNG,
+        "counter_index": {"saturated_samples": misc + RX_SAT, "end_stop_samples": misc + RX_STOP},
+        "drive_power": drive_power(cfg["power"], "rig_twin.toml [power]"),
+    }
+
+
 def _parameter_vector(cfg: dict, occ: Occupant, empty: bool, head: dict[int, float],
                       fs_hz: float) -> np.ndarray:
     """Scalars, anti-aliasing filter, continuous (A, B) and the sampled [Ad | Bd] per mass
@@ -304,12 +358,7 @@ def _parameter_vector(cfg: dict, occ: Occupant, empty: bool, head: dict[int, flo
     body = occ.system
     n = body.mass_kg.shape[0]
     sus = cfg["suspension"]
-    params = np.zeros(RP_ARRAYS)
-    params[RP_GAIN] = 1.0
-    for key, value in head.items():
-        params[key] = value
-    b, a = scipy.signal.butter(2, float(cfg["measurement"]["antialias_cutoff_hz"]), fs=fs_hz)
-    params[RP_AAF:RP_AAF + 5] = [b[0], b[1], b[2], a[1], a[2]]
+    params = head_vector(cfg, head, RP_ARRAYS, fs_hz)
     a_c, b_c = rig_linear_system(
         np.zeros((n, n)) if empty else body.mass_kg, body.damping_n_s_per_m,
         body.stiffness_n_per_m, body.seat_damping_n_s_per_m, body.seat_stiffness_n_per_m,
@@ -354,19 +403,11 @@ def rig_twin(
         "ideal" (the linear-limit twin, command in N); default: the TOML's ``realism``.
     """
     cfg = config or load_rig_parameters()
-    fs_hz = float(cfg.get("fs_hz", FS_HZ))
-    if int(cfg["measurement"]["converter_delay_samples"]) != 1:
-        raise InputError("rig_twin.toml: converter_delay_samples must be 1 (one-sample delay)")
-    occ = _resolve_occupant(occupant, occupant_parameters, cfg)
-    empty = occ is None
-    occ = _empty_seat() if empty else occ
+    fs_hz, occ, empty = resolved_occupant(cfg, occupant, occupant_parameters)
     schedule = _mass_schedule(occ, empty, occupant_mass_kg, mass_change, cfg, fs_hz)
     _check_seat_couplings(occ)
     head = _scalar_parameters(cfg, occ, schedule, damper_drift_per_s, measurement_noise, fs_hz)
-    realism = str(cfg.get("realism", "validated")) if realism is None else realism
-    if realism not in REALISMS:
-        raise InputError(f"rig-twin: realism must be one of {', '.join(REALISMS)}, "
-                         f"got {realism!r}")
+    realism = checked_realism(cfg, realism, "rig-twin")
     validated = realism == "validated"
     facts = {"realism": realism}
     if validated:
@@ -387,25 +428,17 @@ def rig_twin(
         code=CODE,
         fs_hz=fs_hz,
         sensor_names=RIG_SENSORS,
-        command_unit=str(cfg["validated"]["command_unit"]) if validated else "N",
         command_limit=head[RP_DAC_MAX] if validated else head[RP_FPEAK],
         kernel=rig_twin_kernel,
         params=_parameter_vector(cfg, occ, empty, head, fs_hz),
         initial_state=np.zeros(rig_state_size(n)),
-        identification_command_rms=(
-            math.sqrt(xpc_variance_v2(cfg, "identification_noise_variance")) if validated
-            else IDENTIFICATION_COMMAND_RMS_N),
-        identification_base_rms=1.0,
-        sensor_noise_rms=head[RP_NOISE],
         online_noise_variance=facts.get("online_noise_variance"),
         online_time_constant_s=facts.get("online_time_constant_s"),
         table=facts.get("table"),
-        noise_state_index=misc + RX_RNG,
-        counter_index={"saturated_samples": misc + RX_SAT, "end_stop_samples": misc + RX_STOP},
         # both actuators take the same demand: each carries half the force state x[m - 1]
         # and strokes with the pan relative to the base (x[RS_V])
         actuator_states=((2 * n + 2, RS_V, 1.0 / count),) * count,
-        drive_power=drive_power(cfg["power"], "rig_twin.toml [power]"),
+        **plant_fields(cfg, head, validated, misc, IDENTIFICATION_COMMAND_RMS_N),
         description={
             "occupant": "empty" if empty else occ.name,
             "occupant_mass_kg": 0.0 if empty else schedule[0] * occ.total_mass_kg,
