@@ -42,9 +42,7 @@ from design.plants.rig_twin_kernel import (
     RP_DT,
     RP_FB,
     RP_FC,
-    RP_FCONT,
     RP_FG,
-    RP_FPEAK,
     RP_HEAD,
     RP_KSTOP,
     RP_N,
@@ -58,11 +56,11 @@ from design.plants.rig_twin_kernel import (
     RP_TRAVEL,
     RX_COUNT,
     RX_RNG,
-    RX_SAT,
     RX_STOP,
     RX_UPREV,
     RX_WG,
     _drive_input,
+    force_limited,
 )
 from sysid.kernel_cache import cached_kernel
 
@@ -128,18 +126,7 @@ def _force_demand(pstate, pparams, misc, k, command):
     slot = misc + (RX_UPREV if k == 0 else BX_UPREV_REAR)
     demand = pstate[slot]
     pstate[slot] = command
-    if not np.isfinite(demand):
-        demand = 0.0
-    limit = pparams[RP_FPEAK]
-    if math.sqrt(max(pstate[ith], 0.0)) > pparams[RP_FCONT]:
-        limit = pparams[RP_FCONT]
-    if demand > limit:
-        demand = limit
-        pstate[misc + RX_SAT] += 1.0
-    elif demand < -limit:
-        demand = -limit
-        pstate[misc + RX_SAT] += 1.0
-    return demand
+    return force_limited(pstate, pparams, misc, ith, demand)
 
 
 @cached_kernel(fastmath=_FASTMATH, inline="always")

@@ -146,11 +146,10 @@ def _drive_input(pstate, pparams, misc, ith, command):
 
 
 @cached_kernel(fastmath=_FASTMATH, inline="always")
-def _drive_force_demand(pstate, pparams, misc, ith, command):
-    """The converter's one-sample delay, then the drive's force limits (peak, thermal
-    fold-back to the continuous force); counts the samples at the limit."""
-    demand = pstate[misc + RX_UPREV]
-    pstate[misc + RX_UPREV] = command
+def force_limited(pstate, pparams, misc, ith, demand):
+    """A drive's force ``demand`` (non-finite: 0) within its limits (peak, thermal fold-back
+    to the continuous force once the thermal state ``pstate[ith]`` exceeds it); counts the
+    samples at the limit in ``RX_SAT`` of the bookkeeping block at ``misc``."""
     if not np.isfinite(demand):
         demand = 0.0
     limit = pparams[RP_FPEAK]
@@ -163,6 +162,14 @@ def _drive_force_demand(pstate, pparams, misc, ith, command):
         demand = -limit
         pstate[misc + RX_SAT] += 1.0
     return demand
+
+
+@cached_kernel(fastmath=_FASTMATH, inline="always")
+def _drive_force_demand(pstate, pparams, misc, ith, command):
+    """The converter's one-sample delay, then the drive's force limits (:func:`force_limited`)."""
+    demand = pstate[misc + RX_UPREV]
+    pstate[misc + RX_UPREV] = command
+    return force_limited(pstate, pparams, misc, ith, demand)
 
 
 @cached_kernel(fastmath=_FASTMATH, inline="always")
