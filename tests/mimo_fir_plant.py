@@ -8,15 +8,23 @@ error sensors, base heave and pitch, with a pitch mode that equal commands canno
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
+import pytest
 import scipy.signal
 
+from design.closed_loop_multichannel import run_closed_loop_multichannel
+from design.controllers import design_controller
+from design.export import load_controller
 from design.noise import gaussian_pair
 from design.plants.base import Plant, noise_seed_words
+from fitting.errors import InputError
 from sysid.kernel_cache import cached_kernel
 from sysid.mimo import MimoPath
 
 FS = 1000.0
+TONES = (6.0, 12.0, 18.0)  # the tones of three_tone_base (Hz)
 # pparams: [0] n_err, [1] n_cmd, [2] n_base, [3] L, [4] noise rms, then S, P taps (n_x * L each)
 # pstate: [0] ring position, [1:3] noise generator, then the command ring, the base ring
 
@@ -100,3 +108,43 @@ def tone_amplitude(x, frequency_hz, fs_hz=FS):
                              np.cos(2 * np.pi * frequency_hz * t)])
     coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
     return float(np.hypot(*coef))
+
+
+def three_tone_base(n):
+    """Base (n, 2) of the 2x2 seat: heave and pitch at 6, 12 and 18 Hz (``TONES``)."""
+    t = np.arange(n) / FS
+    heave = (np.sin(2 * np.pi * 6 * t) + 0.5 * np.sin(2 * np.pi * 12 * t + 0.3)
+             + 0.3 * np.sin(2 * np.pi * 18 * t))
+    pitch = (0.8 * np.sin(2 * np.pi * 6 * t + 1.0) + 0.4 * np.sin(2 * np.pi * 12 * t - 0.5)
+             + 0.2 * np.sin(2 * np.pi * 18 * t + 2.0))
+    return np.column_stack([heave, pitch])
+
+
+def run_on_base(controller, plant, base, on=0, errors=(0, 1)):
+    """(errors, commands) of ``controller`` on ``plant`` driven by ``base`` (no reference, no
+    frequency track), switched on at sample ``on``."""
+    n = base.shape[0]
+    return run_closed_loop_multichannel(controller, plant, plant.new_state(0), base,
+                                        np.full(n, np.nan), np.zeros((n, 0)), list(errors), on)
+
+
+def seat_case(kind, n):
+    """(S, P, plant, base, uncontrolled errors) of the 2x2 seat with 1e-3 output noise driven
+    by ``three_tone_base(n)``; the errors uncontrolled: a ``kind`` controller designed for
+    ``TONES`` and never switched on."""
+    s, p = two_by_two()
+    plant = mimo_fir_plant(s.taps, p.taps, noise_rms=1e-3)
+    base = three_tone_base(n)
+    off = design_controller(kind, s, frequencies_hz=TONES)
+    uncontrolled, _ = run_on_base(off, plant, base, on=n + 1)
+    return s, p, plant, base, uncontrolled
+
+
+def refused_file(tmp_path, document, match):
+    """The one-line InputError message of loading ``document`` as a CONTROLLER.json."""
+    path = tmp_path / "BAD.json"
+    path.write_text(json.dumps(document))
+    with pytest.raises(InputError, match=match) as caught:
+        load_controller(path)
+    assert "\n" not in str(caught.value)
+    return str(caught.value)

@@ -8,7 +8,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.signal
-from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
+from mimo_fir_plant import (
+    FS,
+    TONES,
+    mimo_fir_plant,
+    run_on_base,
+    seat_case,
+    tone_amplitude,
+)
 
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
 from design.controllers import design_controller, multichannel
@@ -16,34 +23,13 @@ from fitting.errors import InputError
 from sysid.mimo import MimoPath
 from sysid.paths import PathModel
 
-TONES = (6.0, 12.0, 18.0)
 N = 4000
 TAIL = slice(N - 1000, N)
 
 
-def _base(n=N):
-    t = np.arange(n) / FS
-    heave = (np.sin(2 * np.pi * 6 * t) + 0.5 * np.sin(2 * np.pi * 12 * t + 0.3)
-             + 0.3 * np.sin(2 * np.pi * 18 * t))
-    pitch = (0.8 * np.sin(2 * np.pi * 6 * t + 1.0) + 0.4 * np.sin(2 * np.pi * 12 * t - 0.5)
-             + 0.2 * np.sin(2 * np.pi * 18 * t + 2.0))
-    return np.column_stack([heave, pitch])
-
-
-def _run(controller, plant, base, on=0, errors=(0, 1)):
-    n = base.shape[0]
-    return run_closed_loop_multichannel(controller, plant, plant.new_state(0), base,
-                                        np.full(n, np.nan), np.zeros((n, 0)), list(errors), on)
-
-
 @pytest.fixture(scope="module")
 def seat():
-    s, p = two_by_two()
-    plant = mimo_fir_plant(s.taps, p.taps, noise_rms=1e-3)
-    base = _base()
-    off = design_controller("fxlms-mc", s, frequencies_hz=TONES)
-    uncontrolled, _ = _run(off, plant, base, on=N + 1)
-    return s, p, plant, base, uncontrolled
+    return seat_case("fxlms-mc", N)
 
 
 def _reduction_db(uncontrolled, controlled, f, combine=None):
@@ -55,7 +41,7 @@ def _reduction_db(uncontrolled, controlled, f, combine=None):
 def test_mc_fxlms_cancels_both_errors_where_the_ganged_fxlms_leaves_pitch(seat):
     s, _, plant, base, uncontrolled = seat
     controller = design_controller("fxlms-mc", s, frequencies_hz=TONES)
-    controlled, commands = _run(controller, plant, base)
+    controlled, commands = run_on_base(controller, plant, base)
     assert controller.config["channels"] == {"errors": ["front", "rear"],
                                              "commands": ["actuator_front", "actuator_rear"]}
     for f in TONES:
@@ -64,7 +50,7 @@ def test_mc_fxlms_cancels_both_errors_where_the_ganged_fxlms_leaves_pitch(seat):
     assert np.ptp(commands[TAIL, 0] - commands[TAIL, 1]) > 0.1  # the actuators differ
     ganged = design_controller("fxlms", PathModel("fir", FS, "u", "e", ganged_secondary(s.taps)),
                                frequencies_hz=TONES)
-    alike, alike_commands = _run(ganged, plant, base)
+    alike, alike_commands = run_on_base(ganged, plant, base)
     np.testing.assert_array_equal(alike_commands[:, 0], alike_commands[:, 1])
     for f in TONES:
         pitch = _reduction_db(uncontrolled, alike, f, lambda y: y[:, 0] - y[:, 1])
@@ -85,7 +71,7 @@ def test_the_least_squares_optimum_predicts_an_overdetermined_loop(seat):
     plant = mimo_fir_plant(s3, p3)
     controller = design_controller("fxlms-mc", MimoPath(FS, s.inputs, ("f", "r", "m"), s3),
                                    frequencies_hz=TONES, time_constant_s=0.1)
-    controlled, _ = _run(controller, plant, base, errors=(0, 1, 2))
+    controlled, _ = run_on_base(controller, plant, base, errors=(0, 1, 2))
     amplitudes = {6.0: (1.0, 0.8 * np.exp(1j * 1.0)), 12.0: (0.5 * np.exp(0.3j),
                   0.4 * np.exp(-0.5j)), 18.0: (0.3, 0.2 * np.exp(2j))}
     # sin(wt + phi) is the real part of -j e^{j phi} e^{jwt}
@@ -137,7 +123,7 @@ def test_singular_or_short_secondary_paths_are_refused_in_one_line(seat):
 def test_watchdog_and_per_channel_limits(seat):
     s, _, plant, base, _ = seat
     controller = design_controller("fxlms-mc", s, frequencies_hz=TONES, command_limit=0.5)
-    _, commands = _run(controller, plant, base)
+    _, commands = run_on_base(controller, plant, base)
     assert np.max(np.abs(commands)) <= 0.5
     assert np.all(np.isfinite(commands))
     controller.reset()
@@ -195,7 +181,7 @@ def test_the_newton_rule_converges_the_pitch_mode_at_the_time_constant(seat):
 
     for rule in ("newton", "normalised"):
         controller = design_controller("fxlms-mc", s, frequencies_hz=TONES, step_rule=rule)
-        controlled, _ = _run(controller, plant, base)
+        controlled, _ = run_on_base(controller, plant, base)
         for f, taus in zip(TONES, controller.config["design"]["mode_time_constants_s"],
                            strict=True):
             predicted = 20 * np.log10(np.e) * centre_s / max(taus)

@@ -10,7 +10,14 @@ import json
 import numpy as np
 import pytest
 import scipy.signal
-from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
+from mimo_fir_plant import (
+    FS,
+    TONES,
+    refused_file,
+    run_on_base,
+    seat_case,
+    tone_amplitude,
+)
 
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
 from design.controllers import design_controller, lqg_mc_model, multichannel
@@ -19,34 +26,13 @@ from fitting.errors import InputError
 from sysid.mimo import MimoPath
 from sysid.paths import PathModel
 
-TONES = (6.0, 12.0, 18.0)
 N = 4000
 TAIL = slice(N - 1000, N)
 
 
-def _base(n=N):
-    t = np.arange(n) / FS
-    heave = (np.sin(2 * np.pi * 6 * t) + 0.5 * np.sin(2 * np.pi * 12 * t + 0.3)
-             + 0.3 * np.sin(2 * np.pi * 18 * t))
-    pitch = (0.8 * np.sin(2 * np.pi * 6 * t + 1.0) + 0.4 * np.sin(2 * np.pi * 12 * t - 0.5)
-             + 0.2 * np.sin(2 * np.pi * 18 * t + 2.0))
-    return np.column_stack([heave, pitch])
-
-
-def _run(controller, plant, base, on=0):
-    n = base.shape[0]
-    return run_closed_loop_multichannel(controller, plant, plant.new_state(0), base,
-                                        np.full(n, np.nan), np.zeros((n, 0)), [0, 1], on)
-
-
 @pytest.fixture(scope="module")
 def seat():
-    s, p = two_by_two()
-    plant = mimo_fir_plant(s.taps, p.taps, noise_rms=1e-3)
-    base = _base()
-    off = design_controller("lqg-mc", s, frequencies_hz=TONES)
-    uncontrolled, _ = _run(off, plant, base, on=N + 1)
-    return s, p, plant, base, uncontrolled
+    return seat_case("lqg-mc", N)
 
 
 def _db(before, after, f):
@@ -58,11 +44,11 @@ def test_lqg_mc_cancels_both_errors_where_the_ganged_lqg_leaves_pitch(seat):
     controller = design_controller("lqg-mc", s, frequencies_hz=TONES)
     assert controller.config["channels"] == {"errors": ["front", "rear"],
                                              "commands": ["actuator_front", "actuator_rear"]}
-    controlled, commands = _run(controller, plant, base)
+    controlled, commands = run_on_base(controller, plant, base)
     assert np.ptp(commands[TAIL, 0] - commands[TAIL, 1]) > 0.1  # the actuators differ
     ganged = design_controller("lqg", PathModel("fir", FS, "u", "e", ganged_secondary(s.taps)),
                                frequencies_hz=TONES)
-    alike, alike_commands = _run(ganged, plant, base)
+    alike, alike_commands = run_on_base(ganged, plant, base)
     np.testing.assert_array_equal(alike_commands[:, 0], alike_commands[:, 1])
     pitch, heave = (lambda y: y[:, 0] - y[:, 1]), (lambda y: y[:, 0] + y[:, 1])
     for f in TONES:
@@ -93,7 +79,7 @@ def test_the_effort_weight_leaves_the_predicted_residual(seat, rho):
     e = (I - S (S^H S + r I)^-1 S^H) d, i.e. rho / (1 + rho) of the weakest mode."""
     s, _, plant, base, uncontrolled = seat
     controller = design_controller("lqg-mc", s, frequencies_hz=TONES, effort_weight=rho)
-    controlled, _ = _run(controller, plant, base)
+    controlled, _ = run_on_base(controller, plant, base)
     r = controller.config["coefficients"]["weights"]["lqr_r"]
     sigma = [np.linalg.svd(m, compute_uv=False)
              for m in multichannel.response_matrix(s.taps, FS, TONES)]
@@ -118,8 +104,8 @@ def test_broadband_lqg_mc_reduces_random_heave_and_pitch(seat):
     controller = design_controller("lqg-mc", s, p, reference_rms=1.0)
     assert controller.config["coefficients"]["disturbance_model"] == "broadband"
     tail = slice(n - 2000, n)
-    uncontrolled = _run(controller, plant, base, on=n + 1)[0][tail]
-    controlled = _run(controller, plant, base)[0][tail]
+    uncontrolled = run_on_base(controller, plant, base, on=n + 1)[0][tail]
+    controlled = run_on_base(controller, plant, base)[0][tail]
     reduction_db = 20 * np.log10(uncontrolled.std(axis=0) / controlled.std(axis=0))
     pitch_db = 20 * np.log10(np.std(uncontrolled[:, 0] - uncontrolled[:, 1])
                              / np.std(controlled[:, 0] - controlled[:, 1]))
@@ -146,7 +132,7 @@ def test_comfort_weighted_lqg_mc_still_cancels_the_tones(seat):
     s, _, plant, base, uncontrolled = seat
     controller = design_controller("lqg-mc", s, frequencies_hz=TONES, comfort_weighting="Wk")
     assert controller.config["coefficients"]["comfort_weighting"]["name"] == "Wk"
-    controlled, _ = _run(controller, plant, base)
+    controlled, _ = run_on_base(controller, plant, base)
     for f in TONES:
         assert min(_db(uncontrolled[:, i], controlled[:, i], f) for i in range(2)) >= 30.0
 
@@ -165,15 +151,6 @@ def test_bad_designs_are_refused_in_one_line(seat):
         with pytest.raises(InputError, match=match) as caught:
             design_controller("lqg-mc", secondary, primary, frequencies_hz=tones)
         assert "\n" not in str(caught.value)
-
-
-def _refused(tmp_path, document, match):
-    path = tmp_path / "BAD.json"
-    path.write_text(json.dumps(document))
-    with pytest.raises(InputError, match=match) as caught:
-        load_controller(path)
-    assert "\n" not in str(caught.value)
-    return str(caught.value)
 
 
 def test_bad_lqg_mc_files_are_refused_in_one_line(seat, tmp_path):
@@ -205,7 +182,7 @@ def test_bad_lqg_mc_files_are_refused_in_one_line(seat, tmp_path):
          r"L: is not A M"),
     )
     for change, match in cases:
-        print(_refused(tmp_path, edited(change), match))
+        print(refused_file(tmp_path, edited(change), match))
 
 
 def test_lqg_mc_on_the_validated_bounce_pitch_twin():

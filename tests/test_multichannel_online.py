@@ -6,8 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.signal
-from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
-from test_multichannel_control import TONES, _base, _run
+from mimo_fir_plant import (
+    FS,
+    TONES,
+    run_on_base,
+    seat_case,
+    tone_amplitude,
+)
 
 from design.controllers import Controller, design_controller, multichannel, online_mc
 from design.controllers.multichannel import response_matrix
@@ -54,11 +59,7 @@ def test_multi_input_fblms_identifies_each_path_from_the_shared_model_error():
 
 @pytest.fixture(scope="module")
 def seat():
-    s, p = two_by_two()
-    plant = mimo_fir_plant(s.taps, p.taps, noise_rms=1e-3)
-    base = _base(N)
-    off = design_controller("fxlms-mc", s, frequencies_hz=TONES)
-    uncontrolled, _ = _run(off, plant, base, on=N + 1)
+    s, _, plant, base, uncontrolled = seat_case("fxlms-mc", N)
     return s, plant, base, uncontrolled
 
 
@@ -67,7 +68,7 @@ def test_online_mc_keeps_15_db_from_a_wrong_offline_model_and_improves_it(seat):
     wrong = 0.8 * s.taps * np.array([[1.0, 0.0], [0.0, 1.0]])[:, :, None]  # no cross paths
     controller = design_controller("fxlms-mc-online", MimoPath(FS, s.inputs, s.outputs, wrong),
                                    frequencies_hz=TONES, identification_step=0.05)
-    controlled, commands = _run(controller, plant, base)
+    controlled, commands = run_on_base(controller, plant, base)
     assert controller.watchdog_events == 0
     for f in TONES:
         for i in range(2):
@@ -131,7 +132,7 @@ def test_identified_off_line_then_designed_on_the_estimate(seat):
     assert report["stable"]
     controller = design_controller("fxlms-mc", MimoPath(FS, s.inputs, s.outputs, shat),
                                    frequencies_hz=TONES)
-    controlled, _ = _run(controller, plant, base)
+    controlled, _ = run_on_base(controller, plant, base)
     for f in TONES:
         for i in range(2):
             assert 20 * np.log10(tone_amplitude(uncontrolled[TAIL, i], f)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mimo_fir_plant import FS, mimo_fir_plant, two_by_two
+from mimo_fir_plant import FS, mimo_fir_plant, refused_file, two_by_two
 
 from design.closed_loop_multichannel import run_closed_loop_multichannel
 from design.controllers import design_controller
@@ -119,32 +119,23 @@ def _c_replay(folder: Path, controller, errors, reference, track):
     return commands, int(done.stderr.strip())
 
 
-def _refused(tmp_path, document, match):
-    path = tmp_path / "BAD.json"
-    path.write_text(json.dumps(document))
-    with pytest.raises(InputError, match=match) as caught:
-        load_controller(path)
-    assert "\n" not in str(caught.value)
-    return str(caught.value)
-
-
 def test_bad_multichannel_files_are_refused_in_one_line(seat, tmp_path):
     s, _ = seat
     good = _controller("fxlms-mc", s).config
     extra = json.loads(json.dumps(good))
     extra["channels"]["errors"].append("middle")
-    _refused(tmp_path, extra, r"channels.errors: names 3 channels, the coefficients have 2")
+    refused_file(tmp_path, extra, r"channels.errors: names 3 channels, the coefficients have 2")
     counts = json.loads(json.dumps(good))
     counts["coefficients"]["error_count"] = 3
-    _refused(tmp_path, counts, r"disagrees with error_count")
+    refused_file(tmp_path, counts, r"disagrees with error_count")
     singular = json.loads(json.dumps(good))
     taps = np.asarray(singular["coefficients"]["secondary_taps"])
     taps[:, 1] = 2.0 * taps[:, 0]  # the rear actuator a copy of the front one
     singular["coefficients"]["secondary_taps"] = taps.tolist()
-    print(_refused(tmp_path, singular, r"S_hat is singular at 6 Hz"))
+    print(refused_file(tmp_path, singular, r"S_hat is singular at 6 Hz"))
     missing = json.loads(json.dumps(good))
     del missing["channels"]
-    _refused(tmp_path, missing, r"channels")
+    refused_file(tmp_path, missing, r"channels")
     with pytest.raises(InputError, match=r"expected an \(n, 2\) array"):
         Runtime(load_controller_from(good, tmp_path)).run(np.zeros(10))
 
