@@ -4,8 +4,6 @@ weighted LQG and the narrow-band per-tone weights."""
 from __future__ import annotations
 
 import json
-import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -13,14 +11,13 @@ import pytest
 import scipy.signal
 
 from design.controllers import design_controller
-from design.export import c_header, load_controller, write_controller
+from design.export import load_controller, write_controller
 from design.runtime import Runtime
 from fitting.errors import InputError
 from sysid import comfort
 from sysid.paths import PathModel
 
 FS = 1000.0
-C_DIR = Path(__file__).resolve().parents[1] / "design" / "c"
 
 
 def _secondary(n: int = 96) -> PathModel:
@@ -102,38 +99,14 @@ def test_weighting_is_recorded_and_checked(tmp_path):
         _broadband("Wq")
 
 
-@pytest.fixture(scope="module")
-def c_build_dir(tmp_path_factory):
-    if shutil.which("gcc") is None:
-        pytest.skip("gcc is not installed")
-    return tmp_path_factory.mktemp("cbuild")
-
-
-def _c_replay(build: Path, name: str, controller, e, r) -> tuple[np.ndarray, int]:
-    folder = build / name
-    folder.mkdir()
-    (folder / "controller.h").write_text(c_header(controller))
-    exe = folder / "replay"
-    subprocess.run(
-        ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", f"-I{C_DIR}", f"-I{folder}",
-         str(C_DIR / "replay_main.c"), str(C_DIR / "activeseat_runtime.c"), "-o", str(exe),
-         "-lm"],
-        check=True, capture_output=True, text=True,
-    )
-    lines = "".join(f"{float(a).hex()} {float(b).hex()} nan\n" for a, b in zip(e, r, strict=True))
-    done = subprocess.run([str(exe)], input=lines, check=True, capture_output=True, text=True)
-    return np.array([float.fromhex(v) for v in done.stdout.split()]), int(done.stderr.strip())
-
-
 @pytest.mark.parametrize("weighting", [None, "Wk"])
-def test_c_runtime_equals_python_for_the_broadband_fxlms(c_build_dir, weighting):
+def test_c_runtime_equals_python_for_the_broadband_fxlms(c_replay, weighting):
     error, reference = _signals(6000, seed=2)
     error[2500] = np.nan        # a sensor drop-out and a reference drop-out: watchdog paths
     reference[4000] = np.inf
     python = Runtime(_broadband(weighting))
     py_commands = python.run(error, reference)
-    c_commands, c_events = _c_replay(c_build_dir, str(weighting), python.controller, error,
-                                     reference)
+    c_commands, c_events = c_replay(python.controller, error, reference)
     scale = float(np.max(np.abs(py_commands)))
     assert scale > 1e-3
     np.testing.assert_allclose(c_commands, py_commands, rtol=1e-9, atol=1e-9 * scale)

@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import math
-import shutil
-import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,14 +10,12 @@ import scipy.signal
 
 from activeseat.cli import main
 from design.controllers import design_controller
-from design.export import c_header
 from design.runtime import Runtime
 from sysid.adaptive import fblms_identify
 from sysid.paths import PathModel, save_path
 from sysid.timeseries import read_recording, write_recording
 
 FS = 1000.0
-C_DIR = Path(__file__).resolve().parents[1] / "design" / "c"
 
 
 class UnseenPlant:
@@ -123,32 +118,8 @@ def _recorded_run(rt: Runtime, s_taps, frequency):
     return e, u[size:]
 
 
-@pytest.fixture(scope="module")
-def c_build_dir(tmp_path_factory):
-    if shutil.which("gcc") is None:
-        pytest.skip("gcc is not installed")
-    return tmp_path_factory.mktemp("cbuild")
-
-
-def _c_replay(build: Path, name: str, controller, e, f) -> tuple[np.ndarray, int]:
-    folder = build / name
-    folder.mkdir()
-    (folder / "controller.h").write_text(c_header(controller))
-    exe = folder / "replay"
-    subprocess.run(
-        ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", f"-I{C_DIR}", f"-I{folder}",
-         str(C_DIR / "replay_main.c"), str(C_DIR / "activeseat_runtime.c"), "-o", str(exe),
-         "-lm"],
-        check=True, capture_output=True, text=True,
-    )
-    lines = "".join(f"{float(a).hex()} nan {float(b).hex()}\n" for a, b in zip(e, f, strict=True))
-    done = subprocess.run([str(exe)], input=lines, check=True, capture_output=True, text=True)
-    commands = np.array([float.fromhex(v) for v in done.stdout.split()])
-    return commands, int(done.stderr.strip())
-
-
 @pytest.mark.parametrize("kind", ["fxlms", "fxlms-online"])
-def test_c_runtime_equals_python_runtime_on_a_recorded_run(c_build_dir, tmp_path, kind):
+def test_c_runtime_equals_python_runtime_on_a_recorded_run(c_replay, tmp_path, kind):
     s_taps = _s_taps()
     secondary = PathModel("fir", FS, "u", "e", s_taps)
     if kind == "fxlms":
@@ -171,7 +142,7 @@ def test_c_runtime_equals_python_runtime_on_a_recorded_run(c_build_dir, tmp_path
     e[3000] = np.nan  # a sensor drop-out: the watchdog path must agree too
     python = Runtime.load(path)
     py_commands = python.run(e, None, frequency)
-    c_commands, c_events = _c_replay(c_build_dir, kind, python.controller, e, frequency)
+    c_commands, c_events = c_replay(python.controller, e, frequencies_hz=frequency)
     scale = float(np.max(np.abs(py_commands)))
     assert scale > 0.1
     np.testing.assert_allclose(c_commands, py_commands, rtol=1e-9, atol=1e-9 * scale)
