@@ -140,6 +140,22 @@ def finite_array(value, field: str, *, shape: tuple | None = None, ndim: int = 1
     return array
 
 
+def steps_and_leakage(coefficients: dict, count: int, where: str,
+                      per: str) -> tuple[np.ndarray, np.ndarray]:
+    """The narrow-band ``step_sizes`` (> 0) and ``leakage`` (in [0, 1)), ``count`` of each
+    (one per ``per``: the targets' name in the message); InputError naming the field."""
+    steps = finite_array(coefficients.get("step_sizes"), f"{where}.step_sizes")
+    leak = finite_array(coefficients.get("leakage"), f"{where}.leakage")
+    for name, arr in (("step_sizes", steps), ("leakage", leak)):
+        if arr.size != count:
+            raise InputError(f"{where}.{name}: has {arr.size} entries for {count} {per}")
+    if np.any(steps <= 0):
+        raise InputError(f"{where}.step_sizes: must be > 0")
+    if np.any(leak < 0) or np.any(leak >= 1):
+        raise InputError(f"{where}.leakage: must be in [0, 1)")
+    return steps, leak
+
+
 def check_limits(limits: dict, where: str = "limits") -> dict:
     """Validate the limits block (command, error, weight limits, watchdog shrink)."""
     out = {}

@@ -71,6 +71,7 @@ from design.controllers.common import (
     finite_array,
     finite_number,
     header_params,
+    steps_and_leakage,
     trip,
     weights_bad,
 )
@@ -253,17 +254,7 @@ def validate_narrowband(coefficients: dict, fs_hz: float, where: str) -> dict:
     m_count = values.size
     if mode == 0:
         rules.check_frequencies(values, fs_hz, f"{where}.frequencies_hz")
-    steps = finite_array(coefficients.get("step_sizes"), f"{where}.step_sizes")
-    leak = finite_array(coefficients.get("leakage"), f"{where}.leakage")
-    for name, arr in (("step_sizes", steps), ("leakage", leak)):
-        if arr.size != m_count:
-            raise InputError(
-                f"{where}.{name}: has {arr.size} entries for {m_count} sub-controllers"
-            )
-    if np.any(steps <= 0):
-        raise InputError(f"{where}.step_sizes: must be > 0")
-    if np.any(leak < 0) or np.any(leak >= 1):
-        raise InputError(f"{where}.leakage: must be in [0, 1)")
+    steps, leak = steps_and_leakage(coefficients, m_count, where, "sub-controllers")
     normalised = coefficients.get("step_normalized")
     if not isinstance(normalised, bool):
         raise InputError(f"{where}.step_normalized: must be true or false")

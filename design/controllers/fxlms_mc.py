@@ -21,7 +21,7 @@ import numpy as np
 
 from design.controllers import fxlms, multichannel, rules
 from design.controllers import fxlms_mc_kernel as kern
-from design.controllers.common import finite_array, finite_number, header_params
+from design.controllers.common import finite_number, header_params, steps_and_leakage
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
 from fitting.errors import InputError
 
@@ -41,15 +41,7 @@ def validate_mc_narrowband(coefficients: dict, fs_hz: float, where: str) -> dict
     m_count = values.size
     if mode == 0:
         rules.check_frequencies(values, fs_hz, f"{where}.frequencies_hz")
-    steps = finite_array(coefficients.get("step_sizes"), f"{where}.step_sizes")
-    leak = finite_array(coefficients.get("leakage"), f"{where}.leakage")
-    for name, arr in (("step_sizes", steps), ("leakage", leak)):
-        if arr.size != m_count:
-            raise InputError(f"{where}.{name}: has {arr.size} entries for {m_count} tones")
-    if np.any(steps <= 0):
-        raise InputError(f"{where}.step_sizes: must be > 0")
-    if np.any(leak < 0) or np.any(leak >= 1):
-        raise InputError(f"{where}.leakage: must be in [0, 1)")
+    steps, leak = steps_and_leakage(coefficients, m_count, where, "tones")
     rule = coefficients.get("step_rule")
     if rule not in kern.RULE_CODES:
         raise InputError(f"{where}.step_rule: must be one of {', '.join(kern.RULE_CODES)}, "
