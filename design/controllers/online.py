@@ -224,13 +224,19 @@ def design(secondary, primary, options: OnlineOptions) -> tuple[dict, dict]:
     coefficients, notes = fxlms.design(secondary, primary, options)
     block = default_online_block(np.asarray(secondary.taps, dtype=float),
                                  options.aux_noise_error_rms, options.noise_seed)
+    coefficients["online"] = with_option_overrides(block, options)
+    return coefficients, notes
+
+
+def with_option_overrides(block: dict, options) -> dict:
+    """The on-line block with the options' FBLMS step and, when given, their auxiliary-noise
+    variance (command unit^2) instead of the default rule's; both checked > 0."""
     block["fblms_step"] = finite_number(options.identification_step, "identification_step",
                                         positive=True)
     if options.aux_noise_variance is not None:
         block["aux_noise_variance"] = finite_number(options.aux_noise_variance,
                                                     "aux_noise_variance", positive=True)
-    coefficients["online"] = block
-    return coefficients, notes
+    return block
 
 
 def with_identification_noise(options: OnlineOptions, variance: float,

@@ -36,7 +36,6 @@ from design.controllers.common import (
     S_COUNT,
     S_EVENTS,
     clip,
-    finite_number,
     header_params,
     trip,
     weights_bad,
@@ -177,12 +176,7 @@ def design(secondary, primary, options: McOnlineOptions) -> tuple[dict, dict]:
     energy = float(np.max(np.sum(taps**2, axis=(1, 2))))
     block = online.default_online_block(np.ones(taps.shape[2]), 1.0, options.noise_seed)
     block["aux_noise_variance"] = options.aux_noise_error_rms**2 / energy
-    block["fblms_step"] = finite_number(options.identification_step, "identification_step",
-                                        positive=True)
-    if options.aux_noise_variance is not None:
-        block["aux_noise_variance"] = finite_number(options.aux_noise_variance,
-                                                    "aux_noise_variance", positive=True)
-    coefficients["online"] = block
+    coefficients["online"] = online.with_option_overrides(block, options)
     return coefficients, notes
 
 
