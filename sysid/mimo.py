@@ -37,6 +37,7 @@ from scipy import linalg
 from fitting.errors import InputError
 from fitting.files import atomic_write_json, read_json, sha256_of_file
 from sysid.fir import fit_percent, regressor
+from sysid.paths import payload_taps
 
 MAX_CONDITION = 1e8
 IDENTIFICATION_FRACTION = 0.7
@@ -210,13 +211,8 @@ def load_mimo_path(path: str | os.PathLike) -> MimoPath:
     payload = read_json(path)
     if not isinstance(payload, dict) or payload.get("kind") != KIND:
         raise InputError(f"{path}: not a MIMO PATH.json (kind {KIND!r})")
-    for key in ("fs_hz", "inputs", "outputs", "taps"):
-        if key not in payload:
-            raise InputError(f"{path}: key {key!r} is missing")
-    try:
-        taps = np.asarray(payload["taps"], dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"{path}: taps must be nested lists of numbers") from None
+    taps = payload_taps(payload, ("fs_hz", "inputs", "outputs", "taps"), str(path),
+                        "nested lists of numbers")
     inputs, outputs = tuple(payload["inputs"]), tuple(payload["outputs"])
     if taps.shape[:2] != (len(outputs), len(inputs)) or taps.ndim != 3 or not np.all(
             np.isfinite(taps)):

@@ -132,6 +132,19 @@ def save_path(
     return atomic_write_json(path, payload)
 
 
+def payload_taps(payload: dict, keys: tuple[str, ...], name: str, described: str) -> np.ndarray:
+    """The taps of a PATH.json ``payload`` (file ``name``) as floats, once every one of ``keys``
+    is found; InputError (one line) naming the missing key, or saying taps must be
+    ``described``."""
+    for key in keys:
+        if key not in payload:
+            raise InputError(f"{name}: key {key!r} is missing")
+    try:
+        return np.asarray(payload["taps"], dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: taps must be {described}") from None
+
+
 def load_path(path: str | os.PathLike) -> PathModel:
     """Read and validate a PATH.json; any problem is an InputError naming the file."""
     name = str(path)
@@ -140,13 +153,8 @@ def load_path(path: str | os.PathLike) -> PathModel:
         raise InputError(f"{name}: expected a JSON object")
     if payload.get("kind") == "mimo-fir":
         raise InputError(f"{name}: a MIMO PATH.json (read it with sysid.mimo.load_mimo_path)")
-    for key in ("kind", "fs_hz", "input", "output", "taps"):
-        if key not in payload:
-            raise InputError(f"{name}: key {key!r} is missing")
-    try:
-        taps = np.asarray(payload["taps"], dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: taps must be a list of numbers") from None
+    taps = payload_taps(payload, ("kind", "fs_hz", "input", "output", "taps"), name,
+                        "a list of numbers")
     data = payload.get("data") or {}
     delay = payload.get("delay_s", 0.0)
     fit = payload.get("fit_percent")
