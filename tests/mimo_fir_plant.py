@@ -120,6 +120,16 @@ def three_tone_base(n):
     return np.column_stack([heave, pitch])
 
 
+def random_base(n, seed=3):
+    """Base (n, 2) of the 2x2 seat: band-limited (3-30 Hz) random heave and a weaker,
+    independent pitch, scaled to unit r.m.s. overall."""
+    rng = np.random.default_rng(seed)
+    b, a = scipy.signal.butter(2, [3.0, 30.0], "bandpass", fs=FS)
+    base = np.column_stack([scipy.signal.lfilter(b, a, rng.standard_normal(n)),
+                            0.7 * scipy.signal.lfilter(b, a, rng.standard_normal(n))])
+    return base / base.std()
+
+
 def run_on_base(controller, plant, base, on=0, errors=(0, 1)):
     """(errors, commands) of ``controller`` on ``plant`` driven by ``base`` (no reference, no
     frequency track), switched on at sample ``on``."""

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.signal
 from mimo_fir_plant import (
     FS,
     TONES,
     mimo_fir_plant,
+    random_base,
     run_on_base,
     seat_case,
     tone_amplitude,
@@ -138,11 +138,7 @@ def test_watchdog_and_per_channel_limits(seat):
 def test_broadband_mc_cancels_random_heave_and_pitch_where_the_ganged_one_leaves_pitch(seat):
     s, p, plant, _, _ = seat
     n = 8000
-    rng = np.random.default_rng(3)
-    b, a = scipy.signal.butter(2, [3.0, 30.0], "bandpass", fs=FS)
-    base = np.column_stack([scipy.signal.lfilter(b, a, rng.standard_normal(n)),
-                            0.7 * scipy.signal.lfilter(b, a, rng.standard_normal(n))])
-    base /= base.std()
+    base = random_base(n)
     track, tail = np.full(n, np.nan), slice(n - 2000, n)
 
     def run(controller, on=0):

@@ -9,10 +9,10 @@ import json
 
 import numpy as np
 import pytest
-import scipy.signal
 from mimo_fir_plant import (
     FS,
     TONES,
+    random_base,
     refused_file,
     run_on_base,
     seat_case,
@@ -96,11 +96,7 @@ def test_the_effort_weight_leaves_the_predicted_residual(seat, rho):
 def test_broadband_lqg_mc_reduces_random_heave_and_pitch(seat):
     s, p, plant, _, _ = seat
     n = 8000
-    rng = np.random.default_rng(3)
-    b, a = scipy.signal.butter(2, [3.0, 30.0], "bandpass", fs=FS)
-    base = np.column_stack([scipy.signal.lfilter(b, a, rng.standard_normal(n)),
-                            0.7 * scipy.signal.lfilter(b, a, rng.standard_normal(n))])
-    base /= base.std()
+    base = random_base(n)
     controller = design_controller("lqg-mc", s, p, reference_rms=1.0)
     assert controller.config["coefficients"]["disturbance_model"] == "broadband"
     tail = slice(n - 2000, n)
