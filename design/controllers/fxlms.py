@@ -395,11 +395,9 @@ def design_narrowband(
     penalty on command power that sets the leakage (:mod:`design.controllers.effort`; needs
     the design frequencies, and ``leakage`` left at its default).
 
-    ``comfort_weighting`` (an ISO 2631-1 weighting name): per-tone weights |W(f_k)| on the
-    error, :func:`design.controllers.weighting.tone_steps`. With one error sensor and one
-    sub-controller per tone, each tone's optimum is its full cancellation, which a positive
-    weight does not move: the weighting changes only the per-tone convergence rate (time
-    constant tau / |W(f_k)|^2), not the attenuation the controller converges to.
+    ``comfort_weighting`` (ISO 2631-1 name): per-tone weights |W(f_k)| on the error
+    (:func:`design.controllers.weighting.tone_steps`); with one error sensor a tone's optimum
+    is its full cancellation, so only its convergence changes (tau / |W(f_k)|^2).
     """
     fs = float(secondary.fs_hz)
     taps = np.asarray(secondary.taps, dtype=float)
