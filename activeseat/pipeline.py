@@ -301,6 +301,28 @@ def run_pareto_stage(out_dir: str | Path, quick: bool = False) -> dict:
             "wall_s": round(time.perf_counter() - t0, 2)}
 
 
+COMFORT_SCENARIO = "rig-road-iso8608"
+COMFORT_CONTROLLERS = (("lqg", "effort_weight", "EFFORT_GRID"),
+                       ("fxlms-broadband", "leakage", "LEAKAGE_GRID"))
+
+
+def run_comfort_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
+    """The Wk-weighted designs against the raw-error ones on the ISO 8608 road, at equal
+    command power (:func:`design.benchmark.comfort.equal_power_comparison`; ``quick``: not
+    run)."""
+    if quick:
+        return {"run": False, "reason": "not run with --quick"}
+    from design.benchmark import comfort
+
+    t0 = time.perf_counter()
+    results = [comfort.equal_power_comparison(COMFORT_SCENARIO, kind, seed, option=option,
+                                              values=getattr(comfort, grid))
+               for kind, option, grid in COMFORT_CONTROLLERS]
+    path = atomic_write_json(Path(out_dir) / "comfort" / "COMFORT.json", results)
+    return {"run": True, "scenario": COMFORT_SCENARIO, "comparisons": results,
+            "path": str(path), "wall_s": round(time.perf_counter() - t0, 2)}
+
+
 def run_reproduction_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
     """Section 7.6: off-line and on-line identification of the thesis's S(s), LMS vs FBLMS."""
     t0 = time.perf_counter()
@@ -336,6 +358,7 @@ def run_all(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
         ("design", lambda: run_design_stage(out_dir, results["identification"], seed=seed,
                                             quick=quick)),
         ("benchmark", lambda: run_benchmark_stage(out_dir, quick=quick, seed=seed)),
+        ("comfort", lambda: run_comfort_stage(out_dir, quick=quick, seed=seed)),
         ("reproduction", lambda: run_reproduction_stage(out_dir, quick=quick, seed=seed)),
         ("sweep", lambda: run_sweep_stage(out_dir, quick=quick)),
         ("pareto", lambda: run_pareto_stage(out_dir, quick=quick)),
@@ -365,6 +388,7 @@ def _summary(results: dict) -> dict:
         "identification": results["identification"],
         "design": results["design"],
         "benchmark": {k: v for k, v in results["benchmark"].items() if k != "table"},
+        "comfort": results["comfort"],
         "reproduction": results["reproduction"],
         "sweep": results["sweep"],
         "pareto": results["pareto"],

@@ -333,6 +333,44 @@ def _bounce_pitch_section(bench: dict) -> Section:
     return section
 
 
+def _comfort_section(comfort: dict) -> Section:
+    """Wk-weighted against raw-error designs on the road, read at equal command power."""
+    section = Section("Comfort-weighted against raw-error designs (ISO 2631-1 Wk, road)")
+    if not comfort.get("run"):
+        section.paragraphs.append(f"The comparison was {comfort.get('reason', 'not run')}.")
+        return section
+    section.paragraphs.append(
+        f"{comfort['scenario']} (ISO 8608 road through a quarter-car truck, validated twin): "
+        "each controller designed on the raw error and with the Wk weighting over a grid of "
+        "its effort option; the weighted design's front (Wk r.m.s. against command mean "
+        "square) is read at the raw default design's command. Gain = 20 log10(raw / weighted "
+        "Wk r.m.s.), positive = the weighted design is more comfortable at no more command.")
+    rows = []
+    for c in comfort["comparisons"]:
+        raw = c["raw_default"]
+        rows.append({
+            "controller": c["controller"], "effort option": c["option"],
+            "raw Wk r.m.s. m/s^2": round(raw["wk_rms_after_m_s2"], 4),
+            "raw VDV m/s^1.75": round(raw["vdv_after_m_s1_75"], 3),
+            f"raw command r.m.s. {c['command_unit']}": round(raw["command_rms"], 4),
+            "gain at equal command dB": c["comfort_gain_at_equal_command_db"],
+            "gain at equal electrical power dB": c["comfort_gain_at_equal_electrical_power_db"],
+            "least / largest gain on the raw front dB":
+                f"{_fmt_db(c['least_gain_on_raw_front_db'])} / "
+                f"{_fmt_db(c['largest_gain_on_raw_front_db'])}"})
+    section.tables.append(("Comfort gain at equal command power", pd.DataFrame(rows)))
+    points = [{"controller": c["controller"], "design": key, "option": c["option"],
+               "value": point[c["option"]],
+               "Wk r.m.s. m/s^2": round(point["wk_rms_after_m_s2"], 4),
+               "VDV m/s^1.75": round(point["vdv_after_m_s1_75"], 3),
+               "command r.m.s.": round(point["command_rms"], 4),
+               "electrical power W": point["electrical_power_mean_w"]}
+              for c in comfort["comparisons"] for key in ("raw", "weighted")
+              for point in c["points"][key]]
+    section.tables.append(("Every design of the comparison", pd.DataFrame(points)))
+    return section
+
+
 def _fmt_db(value) -> str:
     return "-" if value is None else f"{value:.1f} dB"
 
@@ -477,6 +515,7 @@ def report_sections(results: dict) -> list[Section]:
         _prediction_section(results["design"]),
         _benchmark_section(results["benchmark"]),
         _bounce_pitch_section(results["benchmark"]),
+        _comfort_section(results["comfort"]),
         _reproduction_section(results["reproduction"]),
         _sweep_section(results["sweep"]),
         _pareto_section(results["pareto"]),
