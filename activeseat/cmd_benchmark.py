@@ -61,11 +61,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="length of the recording in s (default 20; ignored with --base)")
     rec.add_argument("--command-rms", type=float, default=0.0,
                      help="white noise on the actuator command, in the plant's command unit "
-                     "(V for the validated rig-twin, N for the ideal; default 0)")
+                     "(V for the validated rig-twin, N for the ideal; default 0); independent "
+                     "per actuator on a multichannel plant (rig-twin-pitch)")
     rec.add_argument("--base-rms", type=float, default=0.0,
-                     help="white base acceleration in m/s^2 (default 0)")
+                     help="white base acceleration in m/s^2 (default 0); independent per base "
+                     "channel on a multichannel plant (heave m/s^2, pitch rad/s^2)")
     rec.add_argument("--base", help="base acceleration from a recording CSV (e.g. of "
-                     "`activeseat excite`) instead of white noise (default: none)")
+                     "`activeseat excite`) instead of white noise (default: none; on a "
+                     "multichannel plant the heave, its other channels at rest)")
     rec.add_argument("--base-channel", default="base_accel",
                      help="channel of --base, in m/s^2 (default base_accel)")
     rec.add_argument("--seed", type=int, default=0,
@@ -191,7 +194,7 @@ def _record(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise InputError(f"--seed: must be >= 0, got {args.seed}")
     options = {}
-    if args.plant == "rig-twin":
+    if args.plant in ("rig-twin", "rig-twin-pitch"):
         options["occupant"] = None if args.occupant == "empty" else args.occupant
         options["realism"] = args.twin
     elif args.occupant != "model":
@@ -215,8 +218,15 @@ def _record(args: argparse.Namespace) -> int:
             raise InputError(f"--duration-s: must be > 0, got {args.duration_s}")
         n = round(args.duration_s * plant.fs_hz)
         base = args.base_rms * rng.standard_normal(n)
-    command = args.command_rms * rng.standard_normal(base.size)
+    n_base, n_cmd = len(plant.base_names), len(plant.command_names)
+    if n_base > 1:   # a multichannel base: white in every channel, or the recording in the first
+        extra = (args.base_rms * rng.standard_normal((base.size, n_base - 1)) if not args.base
+                 else np.zeros((base.size, n_base - 1)))
+        base = np.column_stack([base, extra])
+    # independent white commands per actuator (uncorrelated: a MIMO path can be identified)
+    command = args.command_rms * rng.standard_normal((base.shape[0], n_cmd) if n_cmd > 1
+                                                     else base.shape[0])
     plant.write_recording(args.out, base, command, seed=args.seed)
-    print(f"recorded {base.size} samples of {plant.name} ({', '.join(plant.sensor_names)}) "
+    print(f"recorded {base.shape[0]} samples of {plant.name} ({', '.join(plant.sensor_names)}) "
           f"-> {args.out}")
     return 0

@@ -1,5 +1,6 @@
 """`activeseat record`: plants write rig recordings in the sysid CSV format."""
 
+import numpy as np
 import pytest
 
 from activeseat.cli import main
@@ -52,3 +53,14 @@ def test_record_bad_input(tmp_path, capsys, arguments, message):
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def test_record_of_a_multichannel_plant_has_every_channel_and_independent_commands(tmp_path):
+    out = tmp_path / "pitch.csv"
+    assert main(["record", "--plant", "rig-twin-pitch", "--twin", "ideal", "--duration-s", "2",
+                 "--command-rms", "1", "--base-rms", "0.1", "--out", str(out)]) == 0
+    recording = read_recording(out)
+    front, rear = recording.channel("command_front"), recording.channel("command_rear")
+    assert abs(np.corrcoef(front, rear)[0, 1]) < 0.1
+    assert np.std(recording.channel("base_pitch")) > 0.05
+    assert {"seat_pan_heave", "seat_pan_pitch"} <= set(recording.channels)
