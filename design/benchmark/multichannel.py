@@ -21,6 +21,7 @@ the actuators).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -109,7 +110,6 @@ def design_multichannel(scenario: Scenario, controller_name: str, seed: int,
     """Design ``controller_name`` for the multichannel ``scenario`` by its default rules: on S
     and P at the error sensors (a multichannel kind) or on the ganged path (a single-channel
     kind); ``overrides`` replace fields of the kind's options."""
-    import dataclasses
 
     kind = controller_kind(controller_name)
     plant = scenario_plant(scenario)
