@@ -1,5 +1,6 @@
 """Road input per ISO 8608: the displacement PSD of a road class, a profile at a speed, and the
-cab-floor acceleration a quarter-car vehicle model puts under the seat.
+cab-floor acceleration a quarter-car vehicle model puts under the seat (heave), or a half-car
+model (heave and pitch at the seat's position).
 
 Road (ISO 8608:1995, waviness w = 2): Gd(n) = Gd(n0) (n / n0)^-2, n in cycles/m, n0 = 0.1
 cycles/m, Gd in m^3 (m^2 per cycle/m), with Gd(n0) the geometric mean of the class:
@@ -29,6 +30,26 @@ the future work this input serves (thesis 9.2, and the Bose Ride truck seat of 2
 no vehicle data. The values are a quarter of a loaded two-axle truck, chosen to put the body
 bounce at 1.6 Hz and the axle hop at 11.5 Hz with a suspension damping ratio of about 0.25
 (heavy trucks: bounce 1.5-3 Hz, axle hop 8-15 Hz); they are not taken from a measured vehicle.
+
+Half-car (pitch plane, :class:`HalfCar`): one side of the truck, a rigid body (sprung mass m,
+pitch inertia J about its centre of gravity) on a front and a rear suspension (k, c) at x = a
+and x = -b (forward positive, from the centre of gravity; wheelbase a + b), each over an
+unsprung mass on a tyre. Both wheels run on the same profile, the rear one ``(a + b) / v``
+later (exact on the periodic profile: each line delayed by its phase). Coordinates as the
+``rig-twin-pitch`` plant's: heave z upward, pitch theta nose-up, a point at x moves by
+z + x theta. The cab floor under the seat (cab rigid on the chassis) is at ``seat_x_m``: its
+heave acceleration z'' + x_seat theta'' (m/s^2) and the pitch acceleration theta'' (rad/s^2).
+The model's state space (8 states: z, theta, both axles and their velocities) is
+:meth:`HalfCar.state_space`, a ``scipy.signal.StateSpace`` from the two road inputs; each line
+of the profile goes through its frequency response (steady state, as for the quarter-car).
+``HEAVY_TRUCK_HALF`` holds the ASSUMED values: each axle-side is ``HEAVY_TRUCK`` (4500 kg of
+body per wheel, the same suspension, axle and tyre), so that with both wheels on the same input
+the centre of gravity moves exactly as the quarter-car's sprung mass (tested); a wheelbase of
+4.0 m (two-axle trucks: 3.5-5 m) with the centre of gravity at its middle (the quarter-car's
+equal corner loads); a pitch radius of gyration of 0.4 wheelbase, J = m (1.6 m)^2, which puts
+the body pitch near 2 Hz, above the bounce (trucks: pitch 1.5-3 Hz); the seat 0.5 m behind the
+front axle (between a cab-over driver, seated over the axle, and a bonneted one, about 1 m
+behind it).
 """
 
 from __future__ import annotations
@@ -37,6 +58,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.signal
 
 from fitting.errors import InputError
 
@@ -71,6 +93,70 @@ class QuarterCar:
 HEAVY_TRUCK = QuarterCar("heavy truck (quarter, assumed)", sprung_mass_kg=4500.0,
                          unsprung_mass_kg=500.0, suspension_stiffness_n_m=6.0e5,
                          suspension_damping_n_s_m=2.6e4, tyre_stiffness_n_m=2.0e6)
+
+
+@dataclass(frozen=True)
+class HalfCar:
+    """Half-car (pitch plane) parameters (SI): body mass (kg) and pitch inertia (kg m^2); front
+    and rear axle positions (m from the centre of gravity, forward positive: the rear one < 0)
+    with their suspension (N/m, N s/m), unsprung mass (kg) and tyre (N/m); the seat's position
+    (m, same axis)."""
+
+    name: str
+    sprung_mass_kg: float
+    pitch_inertia_kg_m2: float
+    front_x_m: float
+    rear_x_m: float
+    suspension_stiffness_n_m: tuple[float, float]    # (front, rear)
+    suspension_damping_n_s_m: tuple[float, float]
+    unsprung_mass_kg: tuple[float, float]
+    tyre_stiffness_n_m: tuple[float, float]
+    seat_x_m: float
+
+    @property
+    def wheelbase_m(self) -> float:
+        return self.front_x_m - self.rear_x_m
+
+    def state_space(self) -> scipy.signal.StateSpace:
+        """States [z, theta, z_front axle, z_rear axle] and their rates; inputs the road under
+        the front and the rear tyre (m); outputs the seat's heave acceleration (m/s^2) and the
+        pitch acceleration (rad/s^2)."""
+        mass = np.diag([self.sprung_mass_kg, self.pitch_inertia_kg_m2, *self.unsprung_mass_kg])
+        # suspension deflections: z + x theta - z_axle at each axle
+        links = np.array([[1.0, self.front_x_m, -1.0, 0.0], [1.0, self.rear_x_m, 0.0, -1.0]])
+        stiffness = links.T @ np.diag(self.suspension_stiffness_n_m) @ links
+        stiffness[2:, 2:] += np.diag(self.tyre_stiffness_n_m)
+        damping = links.T @ np.diag(self.suspension_damping_n_s_m) @ links
+        road = np.zeros((4, 2))
+        road[2:, :] = np.diag(self.tyre_stiffness_n_m)
+        inv = np.linalg.inv(mass)
+        a = np.block([[np.zeros((4, 4)), np.eye(4)], [-inv @ stiffness, -inv @ damping]])
+        b = np.vstack([np.zeros((4, 2)), inv @ road])
+        seat = np.array([[1.0, self.seat_x_m, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+        return scipy.signal.StateSpace(a, b, seat @ a[4:], seat @ b[4:])
+
+    def floor_response(self, frequency_hz) -> np.ndarray:
+        """Complex (n_f, 2 outputs [heave, pitch], 2 inputs [front, rear]) response of the
+        seat's floor to the road under each tyre (m/s^2 and rad/s^2 per m)."""
+        system = self.state_space()
+        w = 2 * np.pi * np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+        out = np.empty((w.size, 2, 2), dtype=complex)
+        for j in range(2):
+            num, den = scipy.signal.ss2tf(system.A, system.B, system.C, system.D, input=j)
+            for i in range(2):
+                out[:, i, j] = scipy.signal.freqs(num[i], den, worN=w)[1]
+        return out
+
+
+# ASSUMED (see the module docstring): each axle-side the quarter-car HEAVY_TRUCK, wheelbase 4 m,
+# centre of gravity at its middle, radius of gyration 1.6 m, seat 0.5 m behind the front axle
+HEAVY_TRUCK_HALF = HalfCar(
+    "heavy truck (half, assumed)", sprung_mass_kg=2 * HEAVY_TRUCK.sprung_mass_kg,
+    pitch_inertia_kg_m2=2 * HEAVY_TRUCK.sprung_mass_kg * 1.6**2, front_x_m=2.0, rear_x_m=-2.0,
+    suspension_stiffness_n_m=(HEAVY_TRUCK.suspension_stiffness_n_m,) * 2,
+    suspension_damping_n_s_m=(HEAVY_TRUCK.suspension_damping_n_s_m,) * 2,
+    unsprung_mass_kg=(HEAVY_TRUCK.unsprung_mass_kg,) * 2,
+    tyre_stiffness_n_m=(HEAVY_TRUCK.tyre_stiffness_n_m,) * 2, seat_x_m=1.5)
 
 
 def check_class(road_class) -> str:
@@ -133,3 +219,16 @@ def floor_acceleration(road_class: str, speed_m_s: float, duration_s: float, fs_
     :func:`profile` of the same arguments (same seed, same phases)."""
     f, lines, n = _lines(road_class, speed_m_s, duration_s, fs_hz, seed)
     return _synthesise(lines * vehicle.floor_response(f), n)
+
+
+def floor_motion(road_class: str, speed_m_s: float, duration_s: float, fs_hz: float,
+                 seed: int = 0, vehicle: HalfCar = HEAVY_TRUCK_HALF) -> np.ndarray:
+    """(n, 2) cab-floor motion at the seat of the half-car ``vehicle`` on the road
+    :func:`profile` of the same arguments (same seed, same phases) under its front tyre, the
+    rear tyre on it ``wheelbase / speed`` later: column 0 the heave acceleration (m/s^2),
+    column 1 the pitch acceleration (rad/s^2, nose-up positive)."""
+    f, lines, n = _lines(road_class, speed_m_s, duration_s, fs_hz, seed)
+    response = vehicle.floor_response(f)
+    rear = lines * np.exp(-2j * np.pi * f * vehicle.wheelbase_m / speed_m_s)
+    return np.column_stack([_synthesise(response[:, i, 0] * lines + response[:, i, 1] * rear, n)
+                            for i in range(2)])

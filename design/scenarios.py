@@ -24,6 +24,9 @@ A scenario is a TOML file (``SCENARIO.toml``); the shipped suite is ``datasets/s
 - a road instead of tones: ``[road]`` with ``class`` (ISO 8608, A-H) and ``speed_m_s``, and
   ``targets_hz``: the base is the cab-floor acceleration of :mod:`design.road` (its quarter-car
   truck on a profile of that class at that speed, seeded), a random base like ``broadband``;
+  with ``vehicle = "half-car"`` (default ``"quarter-car"``) the floor at the seat of its
+  half-car truck, heave and pitch (the base pitch, for a multichannel plant), on the same
+  profile;
 - ``error_sensor`` (default ``error``), ``switch_on_s``, ``duration_s``, ``evaluate_s`` (the
   steady window at the end of each segment), ``secondary_taps`` (FIR length of the benchmark's
   identification).
@@ -56,6 +59,8 @@ TOP_KEYS = {"description", "plant", "plant_options", "segments", "error_sensor",
             "duration_s", "evaluate_s", "secondary_taps", "peak_g", "peak_m_s2", "harmonics",
             "fundamental_hz", "fundamental_channel", "targets_hz", "broadband", "base",
             "disturbances", "error_sensors", "road"}
+
+ROAD_VEHICLES = ("quarter-car", "half-car")
 
 
 @dataclass(frozen=True)
@@ -92,6 +97,7 @@ class Scenario:
     fundamental_channel: str | None = None   # the recording's fundamental (Hz), harmonics mode
     error_sensors: tuple[str, ...] = ()      # a multichannel plant's error sensors
     road: tuple[str, float] | None = None    # (ISO 8608 class, speed m/s): design.road's floor
+    road_vehicle: str = "quarter-car"        # or "half-car": heave and pitch at the seat
 
     @property
     def random_base(self) -> bool:
@@ -217,10 +223,15 @@ def _base_motion(raw: dict, where: str, folder: Path) -> dict:
     if kinds[0] == "road":
         from design.road import check_class
 
-        table = _table(raw["road"], f"{where}: road", {"class", "speed_m_s"},
+        table = _table(raw["road"], f"{where}: road", {"class", "speed_m_s", "vehicle"},
                        {"class", "speed_m_s"})
         fields["road"] = (check_class(table["class"]),
                           _number(table["speed_m_s"], f"{where}: road.speed_m_s", positive=True))
+        vehicle = table.get("vehicle", "quarter-car")
+        if vehicle not in ROAD_VEHICLES:
+            raise InputError(f"{where}: road.vehicle: must be one of {', '.join(ROAD_VEHICLES)}"
+                             f", got {vehicle!r}")
+        fields["road_vehicle"] = vehicle
     return fields
 
 
@@ -344,6 +355,17 @@ def _recorded(scenario: Scenario, n: int, fs_hz: float) -> tuple[np.ndarray, np.
     return np.asarray(base[:n], dtype=float), fundamental
 
 
+def _road_base(scenario: Scenario, n: int, fs_hz: float, road_seed: int):
+    """The road's (heave m/s^2, pitch rad/s^2 or None) floor motion (:mod:`design.road`)."""
+    from design.road import floor_acceleration, floor_motion
+
+    road_class, speed = scenario.road
+    if scenario.road_vehicle == "half-car":
+        motion = floor_motion(road_class, speed, n / fs_hz, fs_hz, road_seed)
+        return motion[:, 0].copy(), motion[:, 1].copy()
+    return floor_acceleration(road_class, speed, n / fs_hz, fs_hz, road_seed), None
+
+
 def base_signal(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> Excitation:
     """Build the scenario's base acceleration for ``seed`` (pure function)."""
     nyquist = 0.5 * fs_hz
@@ -383,10 +405,7 @@ def base_signal(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> Excitat
     if scenario.recorded_base is not None:
         base, fundamental = _recorded(scenario, n, fs_hz)
     if scenario.road is not None:
-        from design.road import floor_acceleration
-
-        base = floor_acceleration(scenario.road[0], scenario.road[1], n / fs_hz, fs_hz,
-                                  int(rng.integers(2**31)))
+        base, pitch = _road_base(scenario, n, fs_hz, int(rng.integers(2**31)))
     for f, a in scenario.disturbances:
         base += a * np.sin(2 * np.pi * f * t + rng.uniform(0, 2 * np.pi))
     if scenario.broadband_band_hz is not None:
@@ -399,7 +418,8 @@ def base_signal(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> Excitat
 
 def base_signal_multichannel(scenario: Scenario, seed: int, fs_hz: float = 1000.0) -> np.ndarray:
     """The (n, 2) base of a plant moving in heave and pitch: column 0 the heave (m/s^2,
-    ``base_signal(...).base_m_s2``), column 1 the pitch (rad/s^2; zeros without pitch tones)."""
+    ``base_signal(...).base_m_s2``), column 1 the pitch (rad/s^2: the segments' pitch tones or
+    a half-car road's pitch; zeros without either)."""
     excitation = base_signal(scenario, seed, fs_hz)
     pitch = (np.zeros_like(excitation.base_m_s2) if excitation.base_pitch_rad_s2 is None
              else excitation.base_pitch_rad_s2)
