@@ -59,10 +59,11 @@ def test_pitch_draws_nothing_from_the_seed():
 
 def test_single_channel_scenarios_have_no_pitch():
     for name, scenario in shipped_scenarios().items():
-        if name == "rig-bounce-pitch":
+        if scenario.plant == "rig-twin-pitch":   # rig-bounce-pitch, rig-road-bounce-pitch
             continue
         assert scenario.error_sensors == ()
         assert all(not s.pitch_amplitudes_rad_s2 for s in scenario.segments), name
+        assert scenario.road_vehicle == "quarter-car", name
 
 
 @pytest.mark.parametrize(("change", "message"), [

@@ -45,8 +45,14 @@ from sysid.mimo import MimoPath
 from sysid.paths import PathModel
 
 # the kinds a multichannel scenario runs when asked for "all": the multichannel kinds and, for
-# comparison, the single-channel narrow-band FXLMS driving both actuators alike
+# comparison, single-channel kinds driving both actuators alike: the narrow-band FXLMS on tones,
+# the broadband FXLMS and the LQG (the ganged forms of the multichannel broadband kinds) on a
+# random base
 GANGED_COMPARISON = ("fxlms",)
+GANGED_COMPARISON_RANDOM = ("fxlms-broadband", "lqg")
+# multichannel kinds without a reference that model a random disturbance too (the LQG's
+# broadband model from P when the scenario has no tones): run on a random base as well
+RANDOM_BASE_MODEL_KINDS = ("lqg-mc",)
 
 
 def is_multichannel(scenario: Scenario) -> bool:
@@ -56,16 +62,18 @@ def is_multichannel(scenario: Scenario) -> bool:
 
 def multichannel_controllers(scenario: Scenario) -> tuple[str, ...]:
     """The controllers a multichannel scenario runs for ``all``: every multichannel kind that
-    applies (the broadband one only on a random base, the narrow-band ones only on tones) and
-    the ganged single-channel comparison."""
+    applies (the broadband FXLMS only on a random base, the narrow-band ones only on tones, the
+    LQG on both) and the ganged single-channel comparison."""
     names = []
     for name, kind in sorted(CONTROLLER_KINDS.items()):
         if kind.channels != "multi":
             continue
-        if kind.uses_reference != scenario.random_base:
-            continue
-        names.append(name)
-    return tuple(names) + GANGED_COMPARISON
+        applies = (kind.uses_reference or name in RANDOM_BASE_MODEL_KINDS
+                   if scenario.random_base else not kind.uses_reference)
+        if applies:
+            names.append(name)
+    return tuple(names) + (GANGED_COMPARISON_RANDOM if scenario.random_base
+                           else GANGED_COMPARISON)
 
 
 def _check_scenario(scenario: Scenario):
