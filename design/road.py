@@ -47,7 +47,7 @@ body per wheel, the same suspension, axle and tyre), so that with both wheels on
 the centre of gravity moves exactly as the quarter-car's sprung mass (tested); a wheelbase of
 4.0 m (two-axle trucks: 3.5-5 m) with the centre of gravity at its middle (the quarter-car's
 equal corner loads); a pitch radius of gyration of 0.4 wheelbase, J = m (1.6 m)^2, which puts
-the body pitch near 2 Hz, above the bounce (trucks: pitch 1.5-3 Hz); the seat 0.5 m behind the
+the body pitch at 2.0 Hz, above the bounce (trucks: pitch 1.5-3 Hz); the seat 0.5 m behind the
 front axle (between a cab-over driver, seated over the axle, and a bonneted one, about 1 m
 behind it).
 """

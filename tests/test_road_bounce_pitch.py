@@ -90,8 +90,8 @@ def test_multichannel_fxlms_reduces_pitch_where_the_ganged_one_hardly_does():
     """A 20-s variant of rig-road-bounce-pitch (validated twin, seed 0). Measured (dB of
     weighted r.m.s., Wk heave / We pitch): fxlms-broadband-mc 0.75 / 1.67, ganged
     fxlms-broadband 0.66 / 0.31 at the same electrical power (11.2 W); lqg-mc 4.27 / 0.03,
-    ganged lqg 4.19 / 2.07: the multichannel LQG does not beat the ganged one on pitch (its
-    cost is the edge sensors' squared sum, where pitch counts by (0.2 m)^2 against heave)."""
+    ganged lqg 4.19 / 2.07: the multichannel LQG does not beat the ganged one on pitch (on the
+    40-s scenario it raises it, README "Comfort")."""
     short = dataclasses.replace(get_scenario("rig-road-bounce-pitch"), name="short",
                                 duration_s=20.0, switch_on_s=8.0, evaluate_s=8.0)
     assert controllers_for(short) == ("fxlms-broadband-mc", "lqg-mc", "fxlms-broadband", "lqg")
