@@ -10,6 +10,7 @@ import scipy.signal
 from design import road
 from design.benchmark import controllers_for, simulate_run
 from design.benchmark.harness import scenario_plant
+from design.benchmark.multichannel import design_multichannel
 from design.plants.kernel import open_loop_multichannel
 from design.plants.table import actual_base_multichannel
 from design.scenarios import base_signal, base_signal_multichannel, get_scenario, parse_scenario
@@ -86,25 +87,31 @@ def test_uncontrolled_pan_stays_off_its_end_stops():
     assert _end_stop_samples(rough) > 0
 
 
-def test_multichannel_fxlms_reduces_pitch_where_the_ganged_one_hardly_does():
+def test_multichannel_designs_reduce_pitch_where_the_ganged_ones_hardly_do():
     """A 20-s variant of rig-road-bounce-pitch (validated twin, seed 0). Measured (dB of
-    weighted r.m.s., Wk heave / We pitch): fxlms-broadband-mc 0.75 / 1.67, ganged
-    fxlms-broadband 0.66 / 0.31 at the same electrical power (11.2 W); lqg-mc 4.27 / 0.03,
-    ganged lqg 4.19 / 2.07: the multichannel LQG does not beat the ganged one on pitch (on the
-    40-s scenario it raises it, README "Comfort")."""
+    weighted r.m.s., Wk heave / We pitch; mean electrical power): fxlms-broadband-mc 0.75 /
+    1.67 at 11.2 W, ganged fxlms-broadband 0.66 / 0.31 at 11.2 W; lqg-mc (broadband model)
+    11.47 / 6.65 at 25.5 W, ganged lqg with the broadband model 11.62 / 1.09 at 22.8 W (the
+    benchmark's ganged lqg, tones at the report targets: 4.19 / 2.07)."""
     short = dataclasses.replace(get_scenario("rig-road-bounce-pitch"), name="short",
                                 duration_s=20.0, switch_on_s=8.0, evaluate_s=8.0)
     assert controllers_for(short) == ("fxlms-broadband-mc", "lqg-mc", "fxlms-broadband", "lqg")
-    gains = {}
-    for name in controllers_for(short):
-        record = simulate_run(short, name, seed=0).record
-        gains[name] = record["comfort_gain_db"]
+    records = {name: simulate_run(short, name, seed=0).record for name in controllers_for(short)}
+    base_rms = float(np.std(base_signal(short, 0).base_m_s2))
+    assert design_multichannel(short, "lqg-mc", 0, base_rms).config["coefficients"][
+        "disturbance_model"] == "broadband"
+    ganged_lqg = design_multichannel(short, "lqg", 0, base_rms, {"frequencies_hz": None})
+    records["lqg broadband"] = simulate_run(short, "lqg", seed=0, controller=ganged_lqg).record
+    gains = {name: r["comfort_gain_db"] for name, r in records.items()}
+    power = {name: r["electrical_power_mean_w"] for name, r in records.items()}
+    for name, record in records.items():
         assert record["comfort_weighting"]["seat_pan_pitch"] == "We"
-        assert record["ganged"] == (not name.endswith("-mc"))
-    for name, gain in gains.items():
-        assert gain["seat_pan_heave"] > 0.3, name
-    assert gains["fxlms-broadband-mc"]["seat_pan_pitch"] > 1.0
-    assert (gains["fxlms-broadband-mc"]["seat_pan_pitch"]
-            > gains["fxlms-broadband"]["seat_pan_pitch"] + 0.5)
-    assert gains["lqg"]["seat_pan_heave"] > 3.0 and gains["lqg-mc"]["seat_pan_heave"] > 3.0
-    assert gains["lqg-mc"]["seat_pan_pitch"] < gains["lqg"]["seat_pan_pitch"]
+        assert record["ganged"] == (not name.endswith("-mc")), name
+        assert gains[name]["seat_pan_heave"] > 0.3, name
+    for multi, ganged in (("fxlms-broadband-mc", "fxlms-broadband"),
+                          ("lqg-mc", "lqg broadband")):
+        assert gains[multi]["seat_pan_pitch"] > 1.0, multi
+        assert gains[multi]["seat_pan_pitch"] > gains[ganged]["seat_pan_pitch"] + 0.5, multi
+        assert power[multi] < 1.25 * power[ganged], multi
+    assert gains["lqg-mc"]["seat_pan_heave"] > 10.0
+    assert gains["lqg-mc"]["seat_pan_pitch"] > gains["lqg broadband"]["seat_pan_pitch"] + 3.0

@@ -46,6 +46,7 @@ C (n_err x n), M (n x n_err), K (n_cmd x n), each row-major.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -301,6 +302,16 @@ class LqgMcOptions(lqg.LqgOptionFields):
     error channel); ``effort_weight`` rho sets R = rho min sigma_min(S(f_k))^2 I."""
 
 
+def benchmark_options(scenario, plant, base_rms_m_s2: float) -> LqgMcOptions:
+    """The tones of a scenario's first segment (as ``lqg``); on a random base (a broadband or
+    road scenario, whose targets are only where attenuation is reported) the broadband model
+    from P."""
+    options = lqg.benchmark_options(LqgMcOptions, scenario, plant, base_rms_m_s2)
+    if scenario.random_base:
+        return dataclasses.replace(options, frequencies_hz=None)
+    return options
+
+
 def design(secondary, primary, options: LqgMcOptions) -> tuple[dict, dict]:
     """Registry entry: :func:`design_lqg_mc` with ``options``."""
     return lqg.design_with_options(design_lqg_mc, secondary, primary, options)
@@ -310,7 +321,7 @@ KIND = register_controller(ControllerKind(
     name="lqg-mc", code=CODE, build=build, design=design, options=LqgMcOptions,
     kernel=lqg_mc_kernel, uses_reference=False, tracks_frequency=lambda options: False,
     default_weight_limit=lqg.default_weight_limit,
-    benchmark_options=lambda *args: lqg.benchmark_options(LqgMcOptions, *args),
+    benchmark_options=benchmark_options,
     coefficients_schema={"$ref": "#/$defs/lqg_mc"},
     description="multichannel LQG baseline: Kalman filter on all errors, LQR on all commands",
     channels="multi",
