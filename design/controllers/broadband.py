@@ -118,17 +118,9 @@ def broadband_kernel(state, params, error, reference, frequency_hz):
     return clip(params, y)
 
 
-def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
-    """Return (params, state, weights (lo, hi)) for a ``fxlms-broadband`` controller."""
-    lw = coefficients.get("filter_taps")
-    if isinstance(lw, bool) or not isinstance(lw, int) or lw < 1:
-        raise InputError(f"{where}.filter_taps: must be a positive integer, got {lw!r}")
-    taps = finite_array(coefficients.get("secondary_taps"), f"{where}.secondary_taps")
-    declared = coefficients.get("secondary_tap_count")
-    if declared is not None and declared != taps.size:
-        raise InputError(
-            f"{where}.secondary_taps: has {taps.size} taps, secondary_tap_count says {declared}"
-        )
+def step_settings(coefficients: dict, where: str) -> tuple[bool, float, float, float, float]:
+    """The broadband kinds' checked step block: (step_normalized, step_size, leakage,
+    power_forgetting, normalization_floor); InputError naming the field."""
     normalised = coefficients.get("step_normalized")
     if not isinstance(normalised, bool):
         raise InputError(f"{where}.step_normalized: must be true or false")
@@ -142,6 +134,21 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
                           f"{where}.normalization_floor", positive=True)
     if leak >= 1.0 or lam >= 1.0:
         raise InputError(f"{where}: leakage and power_forgetting must be below 1")
+    return normalised, mu, leak, lam, floor
+
+
+def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
+    """Return (params, state, weights (lo, hi)) for a ``fxlms-broadband`` controller."""
+    lw = coefficients.get("filter_taps")
+    if isinstance(lw, bool) or not isinstance(lw, int) or lw < 1:
+        raise InputError(f"{where}.filter_taps: must be a positive integer, got {lw!r}")
+    taps = finite_array(coefficients.get("secondary_taps"), f"{where}.secondary_taps")
+    declared = coefficients.get("secondary_tap_count")
+    if declared is not None and declared != taps.size:
+        raise InputError(
+            f"{where}.secondary_taps: has {taps.size} taps, secondary_tap_count says {declared}"
+        )
+    normalised, mu, leak, lam, floor = step_settings(coefficients, where)
     sos = check_weighting(coefficients.get("comfort_weighting"), f"{where}.comfort_weighting")
     params = np.array(
         header_params(CODE, fs_hz, limits)

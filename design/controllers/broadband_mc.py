@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from design.controllers import multichannel
+from design.controllers import broadband, multichannel
 from design.controllers.common import (
     P_NCMD,
     P_NERR,
@@ -154,19 +154,7 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
     if declared != taps.shape:
         raise InputError(f"{where}.secondary_taps: shape {taps.shape} disagrees with error_count,"
                          f" command_count, secondary_tap_count = {declared}")
-    normalised = coefficients.get("step_normalized")
-    if not isinstance(normalised, bool):
-        raise InputError(f"{where}.step_normalized: must be true or false")
-    mu = finite_number(coefficients.get("step_size"), f"{where}.step_size", positive=True)
-    if normalised and mu >= 2.0:
-        raise InputError(f"{where}.step_size: normalised step {mu:g} is not below 2")
-    leak = finite_number(coefficients.get("leakage"), f"{where}.leakage", nonneg=True)
-    lam = finite_number(coefficients.get("power_forgetting"), f"{where}.power_forgetting",
-                        nonneg=True)
-    floor = finite_number(coefficients.get("normalization_floor"),
-                          f"{where}.normalization_floor", positive=True)
-    if leak >= 1.0 or lam >= 1.0:
-        raise InputError(f"{where}: leakage and power_forgetting must be below 1")
+    normalised, mu, leak, lam, floor = broadband.step_settings(coefficients, where)
     n_err, n_cmd, ls = taps.shape
     params = np.array(header_params(CODE, fs_hz, limits)
                       + [float(n_err), float(n_cmd), float(n_ref), float(lw), float(ls),
