@@ -103,9 +103,9 @@ def adaptation_period_s(data, tolerance_db: float = 3.0, median_s: float = 2.0) 
     spectrogram's frames), smoothed by a 2-s running median: the seconds from the segment's
     start (from switch-on for the first) until the drop first comes within ``tolerance_db`` of
     its final value (the median over the segment's last ``evaluate_s``); the segment length if
-    it never gets there. (Until session 3 this was the settling time, "stays within 3 dB",
-    which on the validated twin reads the table's wander of the controlled level, 30-40 s
-    whatever the step size; see :func:`design.metrics.adaptation_time_s`.)"""
+    it never gets there. (Not the settling time, "stays within 3 dB", which on the validated
+    twin reads the table's wander of the controlled level, 30-40 s whatever the step size;
+    see :func:`design.metrics.adaptation_time_s`.)"""
     sc = data.scenario
     fs = data.fs_hz
     err = data.sensor_names.index(sc.error_sensor)
