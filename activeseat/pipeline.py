@@ -246,25 +246,32 @@ def run_benchmark_stage(out_dir: str | Path, quick: bool = False, seed: int = 0)
 SHIPPED_SWEEP = "sweeps/occupant-mass.toml"
 
 
+def _shipped_sweep(out_dir: str | Path, folder: str, spec_name: str) -> tuple[Path, dict]:
+    """Run the shipped sweep ``spec_name`` on the embedded Dask cluster into
+    ``out_dir/folder`` (resuming what is there); return the folder and the run's facts."""
+    from design.sweep.engine import EngineOptions, run_sweep
+    from design.sweep.spec import load_sweep
+    from fitting.shipped import dataset_path
+
+    out = Path(out_dir) / folder
+    spec = dataset_path(spec_name)
+    outcome = run_sweep(load_sweep(spec), out, EngineOptions(resume=out.exists(),
+                                                            progress=False))
+    return out, {"run": True, "spec": str(spec), "results": str(out / "results"),
+                 "cases": outcome.cases, "failed": outcome.failed}
+
+
 def run_sweep_stage(out_dir: str | Path, quick: bool = False) -> dict:
     """The shipped sweep (occupant mass 40-120 kg x fxlms, lqg) on the embedded Dask cluster;
     its summary table and plots (``quick``: not run, it starts a cluster of worker processes)."""
     if quick:
         return {"run": False, "reason": "not run with --quick (it starts a Dask cluster)"}
-    from design.sweep.engine import EngineOptions, run_sweep
-    from design.sweep.spec import load_sweep
     from design.sweep.summary import sweep_report
-    from fitting.shipped import dataset_path
 
     t0 = time.perf_counter()
-    out = Path(out_dir) / "sweep"
-    spec = dataset_path(SHIPPED_SWEEP)
-    outcome = run_sweep(load_sweep(spec), out, EngineOptions(resume=out.exists(),
-                                                            progress=False))
+    out, run = _shipped_sweep(out_dir, "sweep", SHIPPED_SWEEP)
     report = sweep_report(out, out / "plots")
-    return {"run": True, "spec": str(spec), "results": str(out / "results"),
-            "cases": outcome.cases, "failed": outcome.failed,
-            "table": report.table.to_dict(orient="records"),
+    return {**run, "table": report.table.to_dict(orient="records"),
             "plots": [str(p) for p in report.plots],
             "wall_s": round(time.perf_counter() - t0, 2)}
 
@@ -282,20 +289,12 @@ def run_pareto_stage(out_dir: str | Path, quick: bool = False) -> dict:
     fronts of attenuation against electrical power (about 25 s; ``quick``: not run)."""
     if quick:
         return {"run": False, "reason": "not run with --quick (it starts a Dask cluster)"}
-    from design.sweep.engine import EngineOptions, run_sweep
     from design.sweep.pareto import pareto_report
-    from design.sweep.spec import load_sweep
-    from fitting.shipped import dataset_path
 
     t0 = time.perf_counter()
-    out = Path(out_dir) / "pareto"
-    spec = dataset_path(PARETO_SWEEP)
-    outcome = run_sweep(load_sweep(spec), out, EngineOptions(resume=out.exists(),
-                                                            progress=False))
+    out, run = _shipped_sweep(out_dir, "pareto", PARETO_SWEEP)
     report = pareto_report(out, out / "plots")
-    return {"run": True, "spec": str(spec), "results": str(out / "results"),
-            "cases": outcome.cases, "failed": outcome.failed,
-            "points": _json_rows(report.points),
+    return {**run, "points": _json_rows(report.points),
             "shares": _json_rows(report.share_table()),
             "plots": [str(p) for p in report.plots],
             "wall_s": round(time.perf_counter() - t0, 2)}

@@ -13,6 +13,7 @@ are cached by the scenario's content, not its name.
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import json
 import os
 import time
@@ -25,7 +26,7 @@ from design.benchmark.identification import identify_paths
 from design.benchmark.record import build_record, power_results
 from design.closed_loop import NO_COMMAND_PATH, command_path, run_closed_loop_probed
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
-from design.plants import Plant, build_plant, resolve_plant
+from design.plants import PLANT_KINDS, Plant, build_plant, resolve_plant
 from design.plants.table import actual_base
 from design.power import actuator_probe
 from design.scenarios import Scenario, base_signal, get_scenario, shipped_scenarios
@@ -169,10 +170,11 @@ def _uncontrolled_run(scenario: Scenario, seed: int) -> np.ndarray:
 
 
 def reference_signal(plant: Plant, base_m_s2: np.ndarray, seed: int) -> np.ndarray:
-    """The reference accelerometer on the table: the table's actual base acceleration
-    (:func:`table_base`) with the plant's sensor noise (seeded)."""
+    """The reference accelerometer(s) on the table: the table's actual base motion
+    (:func:`table_base`; (n, n_base) on a multichannel plant) with the plant's sensor noise
+    (seeded)."""
     rng = np.random.default_rng(int(seed) + 104729)
-    return base_m_s2 + plant.sensor_noise_rms * rng.standard_normal(base_m_s2.size)
+    return base_m_s2 + plant.sensor_noise_rms * rng.standard_normal(np.shape(base_m_s2))
 
 
 def _optimum(scenario: Scenario, seed: int) -> dict:
@@ -213,12 +215,12 @@ def design_for(scenario: str | Scenario, controller: str, seed: int, base_rms: f
     return design_controller(controller, secondary, primary, options)
 
 
-TWIN_PLANTS = ("rig-twin", "rig-twin-pitch")   # the plants with a ``realism`` option
-
-
 def with_realism(scenario: Scenario, realism: str | None) -> Scenario:
-    """The scenario on the rig twin of ``realism`` ("validated", "ideal"; None: unchanged)."""
-    if realism is None or scenario.plant not in TWIN_PLANTS:
+    """The scenario on the rig twin of ``realism`` ("validated", "ideal"; None: unchanged, as
+    for a plant whose builder has no ``realism`` option)."""
+    kind = PLANT_KINDS.get(scenario.plant)
+    if (realism is None or kind is None
+            or "realism" not in inspect.signature(kind.build).parameters):
         return scenario
     return dataclasses.replace(scenario, plant_options={**scenario.plant_options,
                                                         "realism": realism})
@@ -243,6 +245,19 @@ def _check_seed(seed) -> int:
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
     return int(seed)
+
+
+def run_controller(scenario: Scenario, controller_name: str, seed: int, controller, exc):
+    """The controller of a run, reset: ``controller`` (it must be of kind ``controller_name``)
+    or, when None, the kind designed by its default rules for the scenario (at the base's
+    r.m.s., ``exc.base_m_s2``)."""
+    if controller is None:
+        controller = design_for(scenario, controller_name, seed, float(np.std(exc.base_m_s2)))
+    elif controller.name != controller_name:
+        raise InputError(f"controller: a {controller.name!r} controller given "
+                         f"for a {controller_name!r} run")
+    controller.reset()
+    return controller
 
 
 def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
@@ -272,14 +287,7 @@ def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
     exc = base_signal(scenario, seed, fs)
     base = table_base(plant, scenario, seed)
     reference = reference_signal(plant, base, seed)
-    if controller is None:
-        ctrl = design_for(scenario, controller_name, seed, float(np.std(exc.base_m_s2)))
-    elif controller.name != controller_name:
-        raise InputError(f"controller: a {controller.name!r} controller given "
-                         f"for a {controller_name!r} run")
-    else:
-        ctrl = controller
-    ctrl.reset()
+    ctrl = run_controller(scenario, controller_name, seed, controller, exc)
     switch_on = round(scenario.switch_on_s * fs)
     lo, hi = ctrl.weights_range
     hi = min(hi, lo + MAX_TRACE)

@@ -32,6 +32,8 @@ from design.benchmark.harness import (
     _ContentCache,
     _initial_plant,
     check_controller,
+    reference_signal,
+    run_controller,
     scenario_plant,
 )
 from design.benchmark.identification import identify_multichannel_paths
@@ -54,11 +56,6 @@ GANGED_COMPARISON_RANDOM = ("fxlms-broadband", "lqg")
 # multichannel kinds without a reference that model a random disturbance too (the LQG's
 # broadband model from P when the scenario has no tones): run on a random base as well
 RANDOM_BASE_MODEL_KINDS = ("lqg-mc",)
-
-
-def is_multichannel(scenario: Scenario) -> bool:
-    """True when the scenario's plant has several commands or base channels."""
-    return scenario_plant(scenario).multichannel
 
 
 def multichannel_controllers(scenario: Scenario) -> tuple[str, ...]:
@@ -131,13 +128,6 @@ def design_multichannel(scenario: Scenario, controller_name: str, seed: int,
     return design_controller(controller_name, secondary, primary, options)
 
 
-def _reference(plant, base: np.ndarray, seed: int) -> np.ndarray:
-    """The reference accelerometers on the table: its actual heave and pitch with the plant's
-    sensor noise (seeded, as the single-channel reference)."""
-    rng = np.random.default_rng(int(seed) + 104729)
-    return base + plant.sensor_noise_rms * rng.standard_normal(base.shape)
-
-
 def _uncontrolled_run(scenario: Scenario, seed: int) -> np.ndarray:
     plant = scenario_plant(scenario)
     demand = base_signal_multichannel(scenario, seed, plant.fs_hz)
@@ -162,21 +152,13 @@ def simulate_run_multichannel(scenario: Scenario, controller_name: str, seed: in
     exc = base_signal(scenario, seed, fs)
     demand = base_signal_multichannel(scenario, seed, fs)
     base = actual_base_multichannel(plant, demand, seed)
-    if controller is None:
-        ctrl = design_multichannel(scenario, controller_name, seed,
-                                   float(np.std(exc.base_m_s2)))
-    elif controller.name != controller_name:
-        raise InputError(f"controller: a {controller.name!r} controller given "
-                         f"for a {controller_name!r} run")
-    else:
-        ctrl = controller
-    ctrl.reset()
+    ctrl = run_controller(scenario, controller_name, seed, controller, exc)
     multi = controller_kind(controller_name).channels == "multi"
     errors = scenario.error_sensors if multi else (scenario.error_sensor,)
     switch_on = round(scenario.switch_on_s * fs)
     pstate = plant.new_state(seed)
     on, commands, probed = run_closed_loop_multichannel_probed(
-        ctrl, plant, pstate, base, exc.fundamental_hz, _reference(plant, base, seed),
+        ctrl, plant, pstate, base, exc.fundamental_hz, reference_signal(plant, base, seed),
         [plant.sensor_index(s) for s in errors], switch_on, actuator_probe(plant.actuator_states))
     off = uncontrolled_multichannel(scenario, seed)
     record = build_record(scenario, controller_name, seed, plant, exc, off, on, commands,

@@ -148,12 +148,7 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
     """Return (params, state, weights (lo, hi)) for a ``fxlms-broadband-mc`` controller."""
     lw = _count(coefficients.get("filter_taps"), f"{where}.filter_taps")
     n_ref = _count(coefficients.get("reference_count"), f"{where}.reference_count")
-    taps = multichannel.check_taps(coefficients.get("secondary_taps"), f"{where}.secondary_taps")
-    declared = (coefficients.get("error_count"), coefficients.get("command_count"),
-                coefficients.get("secondary_tap_count"))
-    if declared != taps.shape:
-        raise InputError(f"{where}.secondary_taps: shape {taps.shape} disagrees with error_count,"
-                         f" command_count, secondary_tap_count = {declared}")
+    taps = multichannel.declared_taps(coefficients, where)
     normalised, mu, leak, lam, floor = broadband.step_settings(coefficients, where)
     n_err, n_cmd, ls = taps.shape
     params = np.array(header_params(CODE, fs_hz, limits)

@@ -52,12 +52,7 @@ def validate_mc_narrowband(coefficients: dict, fs_hz: float, where: str) -> dict
                                    f"{where}.regularization", nonneg=True)
     floor = finite_number(coefficients.get("normalization_floor"),
                           f"{where}.normalization_floor", positive=True)
-    taps = multichannel.check_taps(coefficients.get("secondary_taps"), f"{where}.secondary_taps")
-    declared = (coefficients.get("error_count"), coefficients.get("command_count"),
-                coefficients.get("secondary_tap_count"))
-    if declared != taps.shape:
-        raise InputError(f"{where}.secondary_taps: shape {taps.shape} disagrees with error_count,"
-                         f" command_count, secondary_tap_count = {declared}")
+    taps = multichannel.declared_taps(coefficients, where)
     f0 = coefficients.get("fundamental_hz")
     f0 = math.nan if f0 is None else finite_number(f0, f"{where}.fundamental_hz", positive=True)
     targets = _target_frequencies(mode, values, f0)

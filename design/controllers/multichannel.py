@@ -61,6 +61,18 @@ def check_taps(taps, field: str = "secondary_taps") -> np.ndarray:
     return s
 
 
+def declared_taps(coefficients: dict, where: str) -> np.ndarray:
+    """A document's ``secondary_taps`` checked against its declared ``error_count``,
+    ``command_count`` and ``secondary_tap_count`` (InputError naming the field)."""
+    taps = check_taps(coefficients.get("secondary_taps"), f"{where}.secondary_taps")
+    declared = (coefficients.get("error_count"), coefficients.get("command_count"),
+                coefficients.get("secondary_tap_count"))
+    if declared != taps.shape:
+        raise InputError(f"{where}.secondary_taps: shape {taps.shape} disagrees with error_count,"
+                         f" command_count, secondary_tap_count = {declared}")
+    return taps
+
+
 def response_matrix(taps: np.ndarray, fs_hz: float, frequencies_hz) -> np.ndarray:
     """S(f) = sum_k taps[:, :, k] exp(-j 2 pi f k / fs): (n_f, n_err, n_cmd) complex."""
     f = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))

@@ -52,7 +52,8 @@ def _open_loop_builtin(code, pstate, pparams, base, command, n_sensors):
 
 @numba.njit
 def _open_loop_generic(kernel, pstate, pparams, base, command, n_sensors):
-    n = base.size
+    # base[k], command[k]: numbers for a single-channel kernel, rows for a multichannel one
+    n = base.shape[0]
     out = np.zeros((n, n_sensors))
     y = np.zeros(n_sensors)
     for k in range(n):
@@ -70,23 +71,11 @@ def open_loop(plant, pstate: np.ndarray, base: np.ndarray, command: np.ndarray) 
     return _open_loop_generic(plant.kernel, pstate, plant.params, base, command, n_sensors)
 
 
-@numba.njit
-def _open_loop_multichannel(kernel, pstate, pparams, base, commands, n_sensors):
-    n = base.shape[0]
-    out = np.zeros((n, n_sensors))
-    y = np.zeros(n_sensors)
-    for k in range(n):
-        for c in range(n_sensors):
-            out[k, c] = y[c]
-        kernel(pstate, pparams, base[k], commands[k], y)
-    return out
-
-
 def open_loop_multichannel(plant, pstate: np.ndarray, base: np.ndarray,
                            commands: np.ndarray) -> np.ndarray:
     """Run the multichannel ``plant`` from ``pstate`` (mutated) over (n, n_base) base motion
     and (n, n_cmd) commands (C-contiguous float64); (n, sensors) out, row k sampled at k."""
     n_sensors = len(plant.sensor_names)
-    return _open_loop_multichannel(plant.kernel, pstate, plant.params,
-                                   np.ascontiguousarray(base, dtype=float),
-                                   np.ascontiguousarray(commands, dtype=float), n_sensors)
+    return _open_loop_generic(plant.kernel, pstate, plant.params,
+                              np.ascontiguousarray(base, dtype=float),
+                              np.ascontiguousarray(commands, dtype=float), n_sensors)
