@@ -2,7 +2,7 @@
 
 Each ``activeseat/cmd_*.py`` module adds its sub-commands with ``register(subparsers)``; a
 sub-command's handler takes the parsed arguments and returns the exit code. An
-:class:`fitting.errors.InputError` (or an unreadable file) anywhere below is printed as
+:class:`seatbase.errors.InputError` (or an unreadable file) anywhere below is printed as
 ``activeseat: error: ...`` with exit code 2 and no traceback.
 """
 
@@ -21,7 +21,7 @@ from activeseat import (
     cmd_sysid,
     pipeline,
 )
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 EXIT_BAD_INPUT = 2
 

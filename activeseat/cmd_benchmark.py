@@ -7,8 +7,8 @@ import argparse
 import json
 import sys
 
-from fitting.errors import InputError
-from fitting.files import atomic_write_json
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_json
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import fields
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 EXIT_DRIFT = 1
 

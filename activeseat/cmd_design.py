@@ -14,7 +14,7 @@ from design.export import (
     load_controller,
     write_controller,
 )
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.comfort import WEIGHTINGS
 
 

@@ -8,8 +8,6 @@ from pathlib import Path
 
 from fitting.compare import compare_models, format_table
 from fitting.data import GOF_KEYS, read_response_csv
-from fitting.errors import InputError
-from fitting.files import atomic_write_bytes, atomic_write_json, sha256_of_file
 from fitting.fit import fit_model
 from fitting.gof import gof_table, mean_gof
 from fitting.models import (
@@ -19,6 +17,8 @@ from fitting.models import (
     read_bounds_csv,
     read_parameter_values,
 )
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_bytes, atomic_write_json, sha256_of_file
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -7,7 +7,7 @@ import argparse
 import re
 import sys
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

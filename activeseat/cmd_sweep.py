@@ -10,8 +10,8 @@ from design.sweep.engine import EngineOptions, run_sweep
 from design.sweep.pareto import metric_label, pareto_report
 from design.sweep.spec import load_sweep
 from design.sweep.summary import HEADLINE, format_summary, load_results, map_plot, sweep_report
-from fitting.errors import InputError
-from fitting.files import atomic_write_bytes
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_bytes
 
 EXIT_INTERRUPTED = 130
 

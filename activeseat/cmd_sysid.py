@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fitting.errors import InputError
-from fitting.files import atomic_write_bytes, atomic_write_json, sha256_of_file
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_bytes, atomic_write_json, sha256_of_file
 
 
 def _floats(text: str) -> list[float]:
@@ -177,8 +177,8 @@ def _excite(args: argparse.Namespace) -> int:
     limits = {"max_stroke_mm": args.max_stroke_mm, "max_accel_g": args.max_accel_g}
     common = {"fs_hz": args.fs_hz}
     if args.type == "multisine":
+        from seatbase.units import canonical_unit
         from sysid.multisine import multisine
-        from sysid.units import canonical_unit
 
         if args.band is None or args.period_s is None:
             raise InputError("--type multisine needs --band F1,F2 and --period-s")
@@ -227,10 +227,10 @@ def _outputs(text: str) -> list[str]:
 
 
 def _spectra(args: argparse.Namespace) -> int:
+    from seatbase.units import ratio_unit
     from sysid.frf import measured_frf
     from sysid.lab_files import read_measurement, write_frf_uff58
     from sysid.spectra import amplitude_dependence, frf_estimates, stepped_sine_transmissibility
-    from sysid.units import ratio_unit
     from sysid.validation import frf_plot_png
 
     _check_out(args.out, ".json")

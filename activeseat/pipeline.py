@@ -34,11 +34,11 @@ from design.robustness import robustness_map
 from design.runtime import Runtime
 from design.scenarios import get_scenario
 from fitting.compare import THESIS_MODEL, compare_models, format_table, target_data
-from fitting.errors import InputError
-from fitting.files import atomic_write_bytes, atomic_write_json, sha256_of_file
 from fitting.fit import fit_model
 from fitting.models import load_model, thesis_parameters
 from fitting.plots import response_plot_png
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_bytes, atomic_write_json, sha256_of_file
 from sysid.identify import identify_path
 from sysid.paths import save_path
 from sysid.plots import path_bode_png
@@ -251,7 +251,7 @@ def _shipped_sweep(out_dir: str | Path, folder: str, spec_name: str) -> tuple[Pa
     ``out_dir/folder`` (resuming what is there); return the folder and the run's facts."""
     from design.sweep.engine import EngineOptions, run_sweep
     from design.sweep.spec import load_sweep
-    from fitting.shipped import dataset_path
+    from seatbase.shipped import dataset_path
 
     out = Path(out_dir) / folder
     spec = dataset_path(spec_name)

@@ -24,8 +24,8 @@ import numpy as np
 
 from design.controllers.kernel import controller_kernel
 from design.plants.kernel import BUILTIN_CODES, plant_step
-from fitting.errors import InputError
-from sysid.kernel_cache import cached_kernel
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 
 
 @cached_kernel(inline="always")

@@ -27,7 +27,7 @@ import math
 import numba
 import numpy as np
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 
 @numba.njit

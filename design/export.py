@@ -32,8 +32,8 @@ from design.controllers import (
     plain,
 )
 from design.controllers.common import LAYOUT_VERSION
-from fitting.errors import InputError
-from fitting.files import (
+from seatbase.errors import InputError
+from seatbase.files import (
     atomic_write_bytes,
     atomic_write_json,
     atomic_write_text,

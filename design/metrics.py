@@ -22,7 +22,7 @@ import numpy as np
 import scipy.ndimage
 import scipy.signal
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid import comfort
 
 

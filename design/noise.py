@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from sysid.kernel_cache import cached_kernel
+from seatbase.kernel_cache import cached_kernel
 
 
 @cached_kernel()

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 POWER_KEYS = ("force_constant_n_per_a", "winding_resistance_ohm", "drive_quiescent_w",
               "drive_loss_v", "regeneration")

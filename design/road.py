@@ -60,7 +60,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 N0_CYCLES_PER_M = 0.1
 ROAD_CLASSES = {c: 16e-6 * 4.0**i for i, c in enumerate("ABCDEFGH")}   # Gd(n0), m^3

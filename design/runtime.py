@@ -26,8 +26,8 @@ import numpy as np
 from design.controllers import Controller
 from design.controllers.kernel import controller_kernel
 from design.export import load_controller
-from fitting.errors import InputError
-from sysid.kernel_cache import cached_kernel
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 
 
 @cached_kernel()

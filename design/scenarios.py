@@ -50,10 +50,10 @@ from pathlib import Path
 import numpy as np
 import scipy.signal
 
-from fitting.errors import InputError
-from fitting.files import read_text
-from fitting.shipped import datasets_dir
-from fitting.units import GRAVITY_M_S2
+from seatbase.errors import InputError
+from seatbase.files import read_text
+from seatbase.shipped import datasets_dir
+from seatbase.units import GRAVITY_M_S2
 
 TOP_KEYS = {"description", "plant", "plant_options", "segments", "error_sensor", "switch_on_s",
             "duration_s", "evaluate_s", "secondary_taps", "peak_g", "peak_m_s2", "harmonics",

@@ -14,11 +14,11 @@ vertical comparison models reproduce Table 3.5 to the printed digit, these two d
 from __future__ import annotations
 
 from fitting.data import ResponseData, read_response_csv
-from fitting.errors import InputError
 from fitting.fit import FitResult, fit_model
 from fitting.gof import gof_table, mean_gof
 from fitting.models import load_model, reference_gof, table_3_5_models, thesis_parameters
-from fitting.shipped import dataset_path
+from seatbase.errors import InputError
+from seatbase.shipped import dataset_path
 
 TARGETS = {"vertical": "table_3_1_vertical.csv", "fore-and-aft": "table_3_2_fore_and_aft.csv"}
 THESIS_MODEL = {"vertical": "gan2015-vertical", "fore-and-aft": "gan2015-fore-and-aft"}

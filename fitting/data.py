@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 FUNCTIONS = ("stht", "dpmi", "apm")
 #: The six GOF keys, in the order of Table 3.5.

@@ -27,9 +27,9 @@ import numpy as np
 
 from fitting.compiled import compiled
 from fitting.data import FUNCTIONS, ResponseData
-from fitting.errors import InputError
 from fitting.gof import aligned_phase_deg, gof_table, mean_gof, model_curves
 from fitting.models import Bound, ModelSpec, assemble, frequency_response, reference_gof
+from seatbase.errors import InputError
 
 IPOPT_OPTIONS = {
     "ipopt.print_level": 0,

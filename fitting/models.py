@@ -31,10 +31,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from fitting.errors import InputError
-from fitting.files import read_json, read_text
-from fitting.shipped import datasets_dir
-from fitting.units import GRAVITY_M_S2
+from seatbase.errors import InputError
+from seatbase.files import read_json, read_text
+from seatbase.shipped import datasets_dir
+from seatbase.units import GRAVITY_M_S2
 
 BASES = ("seat", "backrest")
 

@@ -58,8 +58,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fitting.errors import InputError
-from sysid.kernel_cache import cached_kernel
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 from sysid.timeseries import check_record
 
 LMS_NPARAMS = 3

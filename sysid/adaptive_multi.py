@@ -25,9 +25,9 @@ from __future__ import annotations
 import numpy as np
 import scipy.signal
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 from sysid.adaptive import _HEADER, DIVERGED_LEVEL, AdaptiveResult
-from sysid.kernel_cache import cached_kernel
 
 MFBLMS_NPARAMS = 7
 

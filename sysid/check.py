@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from fitting.errors import InputError
-from fitting.files import read_json
+from seatbase.errors import InputError
+from seatbase.files import read_json
 from sysid.paths import load_path
 
 DEFAULT_TARGETS_HZ = (4.0, 6.0, 8.0, 12.0)

@@ -33,7 +33,7 @@ import math
 import numpy as np
 import scipy.signal
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 INF = math.inf
 # f1, f2 (band limits), f3, f4, q4 (a-v transition), f5, q5, f6, q6 (upward step), Hz

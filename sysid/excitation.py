@@ -9,7 +9,7 @@
 Sine steps are faded in and out with a raised-cosine taper (``FADE_S`` or 10 % of a step) so
 that the table's velocity is continuous; accelerations are the exact second derivatives of the
 displacement. Peak acceleration of a sine per eq. 4.1: A/1000 (2 pi f)^2 / g (in g, A in mm;
-g = 9.80665 m/s^2, ``fitting.units``).
+g = 9.80665 m/s^2, ``seatbase.units``).
 A request whose amplitude exceeds the stroke limit or whose peak acceleration exceeds the
 acceleration limit is refused (InputError naming the setting).
 """
@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fitting.errors import InputError
-from fitting.units import GRAVITY_M_S2
+from seatbase.errors import InputError
+from seatbase.units import GRAVITY_M_S2
 
 FADE_S = 0.5
 DEFAULT_MAX_STROKE_MM = 10.0

@@ -18,7 +18,7 @@ import cvxpy as cp
 import numpy as np
 from scipy import linalg, optimize
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.timeseries import check_record
 
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.spectra import frf_estimates
 
 EXCITED_DB = 40.0

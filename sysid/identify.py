@@ -9,11 +9,11 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
+from seatbase.units import ratio_unit
 from sysid import adaptive, fir, modal
 from sysid.paths import PathModel
 from sysid.timeseries import Recording
-from sysid.units import ratio_unit
 
 METHODS = ("fir", "fir-regularized", "modal", "modal-oe", "lms", "fblms")
 DEFAULT_TAPS = 256

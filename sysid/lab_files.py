@@ -2,7 +2,7 @@
 
 ``read_measurement(path, channels)`` returns a ``sysid.timeseries.Recording`` whatever the
 format (chosen by the file's suffix); channel names and units are carried through, every unit
-is checked against ``sysid.units`` (an unknown one is an error, not a guess), and the sampling
+is checked against ``seatbase.units`` (an unknown one is an error, not a guess), and the sampling
 rate is rounded to 9 significant digits as for CSV. Layouts:
 
 - ``.csv``: ``sysid.timeseries`` (``time_s`` and one column per channel, ``# units:`` line).
@@ -29,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fitting.errors import InputError
-from fitting.files import atomic_write_bytes
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_bytes
+from seatbase.units import canonical_unit
 from sysid.timeseries import UNIFORM_TOLERANCE, Recording, read_recording
-from sysid.units import canonical_unit
 
 SUFFIXES = (".csv", ".mat", ".tdms", ".uff", ".unv")
 UFF_TIME, UFF_FRF = 1, 4

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 FREQ_TOL = 0.01
 DAMP_TOL = 0.05

@@ -34,8 +34,8 @@ from pathlib import Path
 import numpy as np
 from scipy import linalg
 
-from fitting.errors import InputError
-from fitting.files import atomic_write_json, read_json, sha256_of_file
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_json, read_json, sha256_of_file
 from sysid.fir import fit_percent, regressor
 from sysid.paths import payload_taps
 

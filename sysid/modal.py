@@ -29,9 +29,9 @@ import casadi as ca
 import numpy as np
 from scipy import signal
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 from sysid.fir import fit_percent
-from sysid.kernel_cache import cached_kernel
 from sysid.spectra import frf_estimates
 
 DAMPING_BOUNDS = (0.005, 0.95)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid import lscf
 from sysid.frf import MeasuredFrf
 

@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
+from seatbase.units import ratio_unit
 from sysid import modal
 from sysid.frf import MeasuredFrf, measured_frf
 from sysid.modal_frf import ModalIdentification, identify_modes
 from sysid.paths import PathModel
 from sysid.timeseries import Recording
-from sysid.units import ratio_unit
 from sysid.validation import periodic_validation, time_validation
 
 HOLDOUT_FRACTION = 0.3

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.excitation import Excitation
 
 GRIDS = ("full", "odd")

@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fitting.errors import InputError
-from fitting.files import atomic_write_json, read_json, sha256_of_file
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_json, read_json, sha256_of_file
 
 KINDS = ("fir", "modal")
 MODE_KEYS = ("frequency_hz", "damping", "gain")

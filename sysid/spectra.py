@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import signal, stats
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fitting.errors import InputError
-from fitting.files import atomic_write_text, read_text
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_text, read_text
 
 UNIFORM_TOLERANCE = 1e-3
 

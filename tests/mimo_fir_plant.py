@@ -19,8 +19,8 @@ from design.controllers import design_controller
 from design.export import load_controller
 from design.noise import gaussian_pair
 from design.plants.base import Plant, noise_seed_words
-from fitting.errors import InputError
-from sysid.kernel_cache import cached_kernel
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 from sysid.mimo import MimoPath
 
 FS = 1000.0

@@ -14,7 +14,7 @@ from design.plants.table import (
     actual_base_multichannel,
     table_motion,
 )
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 FS_HZ = 1000.0
 N = 6000

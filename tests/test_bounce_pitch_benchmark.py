@@ -7,7 +7,7 @@ import pytest
 
 from activeseat.cli import main
 from design.benchmark import controllers_for, resolve_scenario, simulate_run
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 SCENARIO = "rig-bounce-pitch"
 

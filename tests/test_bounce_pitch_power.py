@@ -17,7 +17,7 @@ from design.plants import build_plant
 from design.plants.bounce_pitch_kernel import XS_TH, XS_VTH, XS_VZ, XS_Z
 from design.plants.rig_twin import load_rig_parameters
 from design.power import actuator_probe, actuator_signals, drive_power, electrical_power_w
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 N = 3000
 STEADY = slice(1000, N)       # whole periods of 6 and 12 Hz after the transient

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from activeseat.cli import main
-from fitting.shipped import dataset_path
+from seatbase.shipped import dataset_path
 
 VERTICAL = str(dataset_path("table_3_1_vertical.csv"))
 GOOD_CSV = "frequency_hz,apm_mag,apm_phase_deg\n1,60,-3\n2,61,-4\n4,80,-15\n6,53,-55\n"

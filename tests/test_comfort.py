@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid import comfort
 
 NOMINAL_HZ = [0.1, 0.125, 0.16, 0.2, 0.25, 0.315, 0.4, 0.5, 0.63, 0.8, 1, 1.25, 1.6, 2, 2.5,

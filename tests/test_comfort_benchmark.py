@@ -29,7 +29,7 @@ from design.benchmark.comfort import (
     equal_power_comparison,
     front_value_at,
 )
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ import scipy.signal
 from design.controllers import design_controller
 from design.export import load_controller, write_controller
 from design.runtime import Runtime
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid import comfort
 from sysid.paths import PathModel
 

@@ -12,7 +12,7 @@ import pytest
 import scipy.signal
 
 from design.controllers import Controller, design_controller, ffpi, lqg, rules
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 FS = 1000.0
 

@@ -8,7 +8,7 @@ from design.controllers.effort import effort_leakage
 from design.controllers.fxlms import NarrowbandOptions
 from design.controllers.lqg import LqgOptions
 from design.controllers.rules import secondary_gain
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.paths import PathModel
 
 FS = 1000.0

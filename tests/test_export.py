@@ -78,7 +78,7 @@ def test_every_designed_file_passes_the_schema_and_carries_provenance(designed, 
         export.validate_document(doc)
         assert doc["controller"] == kind and doc["schema_version"] == 1
         roles = {item["role"]: item["sha256"] for item in doc["provenance"]["inputs"]}
-        from fitting.files import sha256_of_file
+        from seatbase.files import sha256_of_file
 
         assert roles["secondary"] == sha256_of_file(s)
         assert roles["primary"] == sha256_of_file(p)

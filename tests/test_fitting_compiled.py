@@ -9,7 +9,7 @@ import fitting.compiled
 from fitting.compiled import compiled
 from fitting.fit import FitProblem, start_points
 from fitting.models import load_model
-from fitting.shipped import dataset_path
+from seatbase.shipped import dataset_path
 from tests.test_fitting_fit import TRUE_3DOF, synthetic
 
 

@@ -10,7 +10,7 @@ from fitting.compare import target_data
 from fitting.data import GOF_KEYS, ResponseData
 from fitting.fit import fit_model, start_points
 from fitting.models import frequency_response, load_model, reference_gof
-from fitting.shipped import dataset_path
+from seatbase.shipped import dataset_path
 
 GOLDEN = Path(__file__).parent / "golden" / "gan2015_vertical_joint_mean.json"
 EXAMPLE = dataset_path("models/example-3dof-vertical.toml")

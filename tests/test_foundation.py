@@ -8,9 +8,9 @@ import math
 import pytest
 
 from activeseat.cli import main
-from fitting.errors import InputError
-from fitting.files import atomic_write_json, sha256_of_file
-from fitting.shipped import datasets_dir
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_json, sha256_of_file
+from seatbase.shipped import datasets_dir
 
 
 def test_unknown_subcommand_is_a_one_line_error(capsys):

@@ -37,7 +37,7 @@ def test_a_second_process_compiles_nothing(tmp_path):
 
 def test_an_edited_kernel_is_compiled_afresh(tmp_path):
     source = tmp_path / "src"
-    for package in ("fitting", "sysid", "design"):
+    for package in ("seatbase", "fitting", "sysid", "design"):
         shutil.copytree(ROOT / package, source / package,
                         ignore=shutil.ignore_patterns("__pycache__"))
     cache = tmp_path / "cache"

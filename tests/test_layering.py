@@ -1,4 +1,4 @@
-"""Imports flow one way: fitting <- sysid <- design <- activeseat (no cycles)."""
+"""Imports flow one way: seatbase <- fitting <- sysid <- design <- activeseat (no cycles)."""
 
 import ast
 from pathlib import Path
@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-LAYERS = ("fitting", "sysid", "design", "activeseat")
+LAYERS = ("seatbase", "fitting", "sysid", "design", "activeseat")
 
 
 def _imported_packages(path: Path) -> set[str]:

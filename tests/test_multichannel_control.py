@@ -19,7 +19,7 @@ from mimo_fir_plant import (
 
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
 from design.controllers import design_controller, multichannel
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.mimo import MimoPath
 from sysid.paths import PathModel
 

@@ -22,7 +22,7 @@ from mimo_fir_plant import (
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
 from design.controllers import design_controller, lqg_mc_model, multichannel
 from design.export import load_controller
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.mimo import MimoPath
 from sysid.paths import PathModel
 

@@ -16,7 +16,7 @@ from mimo_fir_plant import (
 
 from design.controllers import Controller, design_controller, multichannel, online_mc
 from design.controllers.multichannel import response_matrix
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid import adaptive_multi
 from sysid.mimo import MimoPath
 

@@ -17,7 +17,7 @@ from design.closed_loop_multichannel import run_closed_loop_multichannel
 from design.controllers import design_controller
 from design.export import c_header, load_controller, write_controller
 from design.runtime import Runtime
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 C_DIR = Path(__file__).resolve().parents[1] / "design" / "c"
 N = 3000

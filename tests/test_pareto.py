@@ -25,7 +25,7 @@ from design.sweep.pareto import (
     front,
     share_at_power,
 )
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 
 def test_dominated_points_by_hand():

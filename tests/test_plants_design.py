@@ -7,8 +7,8 @@ import scipy.signal
 from design import plants
 from design.noise import gaussian_pair
 from design.plants import calibration, rig_twin_kernel, thesis_sim
-from fitting.errors import InputError
 from fitting.models import thesis_parameters
+from seatbase.errors import InputError
 
 
 def _tone_gain(plant, f, which, n=4000):

@@ -5,7 +5,7 @@ import pytest
 
 from design.plants.rig_twin import load_rig_parameters
 from design.power import DrivePower, drive_power, electrical_power_w, idle_power_w
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 PARAMS = DrivePower(force_constant_n_per_a=80.0, winding_resistance_ohm=10.0,
                     drive_quiescent_w=5.0, drive_loss_v=2.0)

@@ -8,7 +8,7 @@ import scipy.signal
 
 from design import road
 from design.scenarios import base_signal, get_scenario, parse_scenario
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 
 def test_profile_psd_matches_the_class_over_the_band():

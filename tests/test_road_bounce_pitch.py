@@ -14,7 +14,7 @@ from design.benchmark.multichannel import design_multichannel
 from design.plants.kernel import open_loop_multichannel
 from design.plants.table import actual_base_multichannel
 from design.scenarios import base_signal, base_signal_multichannel, get_scenario, parse_scenario
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 
 def test_half_car_on_equal_inputs_is_the_quarter_car():

@@ -23,7 +23,7 @@ from design.robustness import (
     robustness_map,
     robustness_png,
 )
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.paths import PathModel, save_path
 
 FS = 1000.0

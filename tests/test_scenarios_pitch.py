@@ -14,8 +14,8 @@ from design.scenarios import (
     parse_scenario,
     shipped_scenarios,
 )
-from fitting.errors import InputError
-from fitting.shipped import datasets_dir
+from seatbase.errors import InputError
+from seatbase.shipped import datasets_dir
 
 PITCH_FILE = datasets_dir() / "scenarios" / "rig-bounce-pitch.toml"
 

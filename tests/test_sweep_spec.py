@@ -11,7 +11,7 @@ from activeseat.cli import main
 from design.sweep import engine
 from design.sweep.plan import make_plan
 from design.sweep.spec import load_sweep
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 HEAD = 'scenario = "rig-single-6hz-sp1"\ncontrollers = ["fxlms", "lqg"]\n'
 

@@ -112,7 +112,7 @@ def test_reproduce_json(capsys):
 
 
 def test_path_json_validation(tmp_path):
-    from fitting.errors import InputError
+    from seatbase.errors import InputError
     from sysid.paths import PathModel, save_path
 
     model = PathModel("modal", 1000.0, "u", "seat_pan", np.r_[0.0, 0.1, 0.05],

@@ -12,7 +12,7 @@ from scipy import io
 from sysid_synthetic import close_pair, multisine_record
 
 from activeseat.cli import main
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.lab_files import read_frf_uff58, read_measurement, write_frf_uff58
 from sysid.timeseries import write_recording
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid import excitation, fir, modal, reproduce, spectra
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from sysid_synthetic import close_pair, eight_modes, multisine_record
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.frf import MeasuredFrf, measured_frf
 from sysid.identify import identify_path
 from sysid.modal_frf import identify_modes

@@ -8,7 +8,7 @@ import pytest
 from cli_checks import expect_bad
 
 from activeseat.cli import main
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.mimo import identify_mimo_fir, load_mimo_path, mimo_filter
 from sysid.paths import load_path
 from sysid.timeseries import write_recording

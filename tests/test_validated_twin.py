@@ -19,7 +19,7 @@ from design.plants.rig_twin_kernel import RP_GAIN, RP_REAL
 from design.plants.table import actual_base
 from design.plants.validation import _row, format_validation
 from design.scenarios import base_signal, get_scenario
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.paths import PathModel
 
 FS = 1000.0

@@ -31,7 +31,7 @@ import numpy as np
 from design.benchmark.harness import design_for, resolve_scenario, scenario_plant, simulate_run
 from design.controllers import controller_kind
 from design.scenarios import Scenario, base_signal
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 #: The effort-weight grid of :func:`equal_power_comparison` (rho, dimensionless): three per
 #: decade over the weights where the LQG's command on the road changes (1e-3: unchanged from

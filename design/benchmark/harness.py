@@ -30,7 +30,7 @@ from design.plants import PLANT_KINDS, Plant, build_plant, resolve_plant
 from design.plants.table import actual_base
 from design.power import actuator_probe
 from design.scenarios import Scenario, base_signal, get_scenario, shipped_scenarios
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 MAX_TRACE = 64
 TRACE_EVERY = 10

@@ -16,7 +16,7 @@ import numpy as np
 
 from design.plants import Plant
 from design.plants.table import actual_base, actual_base_multichannel
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.fir import fit_percent, identify_fir
 from sysid.mimo import identify_mimo_fir
 from sysid.paths import PathModel

@@ -43,7 +43,7 @@ from design.controllers import CONTROLLER_KINDS, controller_kind, design_control
 from design.plants.table import actual_base_multichannel
 from design.power import actuator_probe
 from design.scenarios import Scenario, base_signal, base_signal_multichannel
-from fitting.errors import InputError
+from seatbase.errors import InputError
 from sysid.mimo import MimoPath
 from sysid.paths import PathModel
 

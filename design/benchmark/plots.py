@@ -9,7 +9,7 @@ import matplotlib
 import numpy as np
 import scipy.signal
 
-from fitting.files import atomic_write_bytes
+from seatbase.files import atomic_write_bytes
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt

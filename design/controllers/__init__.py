@@ -41,7 +41,7 @@ from design.controllers.registry import (
     options_document,
     register_controller,
 )
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 __all__ = ["CONTROLLER_KINDS", "SCHEMA_VERSION", "Controller", "ControllerKind",
            "DesignOptions", "broadband", "broadband_mc", "controller_kernel",

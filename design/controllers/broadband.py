@@ -49,9 +49,9 @@ from design.controllers.weighting import (
     weighting_coefficients,
     weighting_params,
 )
-from fitting.errors import InputError
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 from sysid import comfort
-from sysid.kernel_cache import cached_kernel
 
 CODE = 3  # kernel code of fxlms-broadband (params[0])
 

@@ -41,8 +41,8 @@ from design.controllers.common import (
 )
 from design.controllers.fxlms_mc_kernel import errors_ok
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
-from fitting.errors import InputError
-from sysid.kernel_cache import cached_kernel
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 
 CODE = 13  # kernel code of fxlms-broadband-mc (params[0])
 

@@ -28,8 +28,8 @@ import math
 
 import numpy as np
 
-from fitting.errors import InputError
-from sysid.kernel_cache import cached_kernel
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 
 LAYOUT_VERSION = 2
 

@@ -24,7 +24,7 @@ from design.controllers.common import (
 )
 from design.controllers.kernel import BUILTIN_CODES, controller_kernel
 from design.controllers.registry import controller_kind, make_options
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 _NAN = math.nan
 

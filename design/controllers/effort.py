@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from design.controllers import rules
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 
 def command_power_weight(effort_weight: float, gains) -> float:

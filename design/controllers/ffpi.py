@@ -45,9 +45,9 @@ from design.controllers.common import (
     weights_bad,
 )
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
-from fitting.errors import InputError
-from fitting.shipped import dataset_path
-from sysid.kernel_cache import cached_kernel
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
+from seatbase.shipped import dataset_path
 
 CODE = 5  # kernel code of ffpi (params[0])
 

@@ -77,8 +77,8 @@ from design.controllers.common import (
 )
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
 from design.controllers.weighting import tone_steps
-from fitting.errors import InputError
-from sysid.kernel_cache import cached_kernel
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 
 CODE = 1  # kernel code of fxlms (params[0])
 

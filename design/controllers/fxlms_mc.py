@@ -23,7 +23,7 @@ from design.controllers import fxlms, multichannel, rules
 from design.controllers import fxlms_mc_kernel as kern
 from design.controllers.common import finite_number, header_params, steps_and_leakage
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 CODE = kern.CODE
 

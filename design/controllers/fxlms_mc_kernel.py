@@ -47,7 +47,7 @@ from design.controllers.common import (
     weights_bad,
 )
 from design.controllers.fxlms import ANTI_WINDUP_GAIN, RESYNC_SAMPLES
-from sysid.kernel_cache import cached_kernel
+from seatbase.kernel_cache import cached_kernel
 
 CODE = 11  # kernel code of fxlms-mc (params[0])
 

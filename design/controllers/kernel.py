@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from design.controllers import broadband, ffpi, fxlms, lqg, online
 from design.controllers.common import P_KIND
-from sysid.kernel_cache import cached_kernel
+from seatbase.kernel_cache import cached_kernel
 
 BUILTIN_CODES = (fxlms.CODE, online.CODE, broadband.CODE, lqg.CODE, ffpi.CODE)
 

@@ -74,8 +74,8 @@ from design.controllers.weighting import (
     state_space,
     weighting_coefficients,
 )
-from fitting.errors import InputError
-from sysid.kernel_cache import cached_kernel
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 
 CODE = 14  # kernel code of lqg-mc (params[0])
 

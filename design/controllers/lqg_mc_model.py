@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 ERA_ENERGY = 0.9999
 ERA_MAX_ORDER_PER_COMMAND = 16

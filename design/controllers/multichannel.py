@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 MAX_CONDITION = 100.0
 DEFAULT_REGULARIZATION = 0.01

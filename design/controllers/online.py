@@ -44,9 +44,9 @@ from design.controllers.common import (
 )
 from design.controllers.registry import ControllerKind, register_controller
 from design.noise import next_uniform
-from fitting.errors import InputError
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 from sysid import adaptive
-from sysid.kernel_cache import cached_kernel
 
 CODE = 2  # kernel code of fxlms-online (params[0])
 

@@ -43,9 +43,9 @@ from design.controllers.common import (
 from design.controllers.registry import ControllerKind, register_controller
 from design.noise import next_uniform
 from design.plants.base import noise_seed_words
-from fitting.errors import InputError
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 from sysid import adaptive_multi
-from sysid.kernel_cache import cached_kernel
 
 CODE = 12  # kernel code of fxlms-mc-online (params[0])
 FB_HEADER = 4

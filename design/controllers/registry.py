@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -49,8 +49,8 @@ import numpy as np
 import pandas as pd
 
 from design.controllers.common import response_at
-from fitting.errors import InputError
-from fitting.shipped import dataset_path
+from seatbase.errors import InputError
+from seatbase.shipped import dataset_path
 
 DEFAULT_TIME_CONSTANT_S = 0.25
 # The rig's on-line cancellation steps and the path each was used on (thesis 8.2-8.4), and the

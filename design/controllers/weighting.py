@@ -26,9 +26,9 @@ import scipy.signal
 
 from design.controllers import rules
 from design.controllers.common import finite_array
-from fitting.errors import InputError
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 from sysid import comfort
-from sysid.kernel_cache import cached_kernel
 
 SECTION_PARAMS = 5
 SECTION_STATE = 2

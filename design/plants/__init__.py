@@ -20,7 +20,7 @@ from design.plants.base import (
     build_plant,
     register_plant,
 )
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 __all__ = ["COUNTER_NAMES", "PLANT_KINDS", "Occupant", "Plant", "PlantKind", "bounce_pitch",
            "build_plant", "identified", "register_plant", "resolve_plant", "rig_twin", "thesis_sim"]

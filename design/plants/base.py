@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 from design.power import DrivePower
-from fitting.errors import InputError
 from fitting.models import MechanicalSystem
+from seatbase.errors import InputError
 
 COUNTER_NAMES = ("saturated_samples", "end_stop_samples")
 

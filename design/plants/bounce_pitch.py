@@ -61,7 +61,7 @@ from design.plants.rig_twin_kernel import (
     RP_TAUACT,
 )
 from design.plants.table import table_parameters
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 BOUNCE_PITCH_TOML = Path(__file__).with_name("bounce_pitch.toml")
 COMMAND_NAMES = ("command_front", "command_rear")

@@ -62,7 +62,7 @@ from design.plants.rig_twin_kernel import (
     _drive_input,
     force_limited,
 )
-from sysid.kernel_cache import cached_kernel
+from seatbase.kernel_cache import cached_kernel
 
 SENSORS = ("seat_pan_front", "seat_pan_rear", "seat_pan_heave", "seat_pan_pitch", "pelvis",
            "shoulder", "head")

@@ -9,7 +9,7 @@ import numpy as np
 
 from design.plants.base import Plant
 from design.plants.rig_twin import RIG_TWIN_TOML, load_rig_parameters, rig_twin
-from fitting.units import GRAVITY_M_S2
+from seatbase.units import GRAVITY_M_S2
 
 
 def stepped_sine_transmissibility(plant: Plant, frequencies_hz, amplitude_m_s2: float,

@@ -30,9 +30,9 @@ import numpy as np
 
 from design.noise import gaussian_pair
 from design.plants.base import Plant, PlantKind, register_plant
-from fitting.errors import InputError
-from fitting.files import read_text
-from sysid.kernel_cache import cached_kernel
+from seatbase.errors import InputError
+from seatbase.files import read_text
+from seatbase.kernel_cache import cached_kernel
 
 CODE = 3
 KEYS = {"kind", "secondary", "primary", "command_limit", "sensor_noise_rms", "secondary_true",

@@ -22,7 +22,7 @@ from design.plants.rig_twin_kernel import CODE as RIG_TWIN_CODE
 from design.plants.rig_twin_kernel import rig_twin_kernel
 from design.plants.thesis_sim import CODE as THESIS_SIM_CODE
 from design.plants.thesis_sim import thesis_sim_kernel
-from sysid.kernel_cache import cached_kernel
+from seatbase.kernel_cache import cached_kernel
 
 BUILTIN_CODES = (THESIS_SIM_CODE, RIG_TWIN_CODE, IDENTIFIED_CODE)
 

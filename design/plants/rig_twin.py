@@ -62,10 +62,10 @@ from design.plants.rig_twin_kernel import (
 )
 from design.plants.table import table_parameters
 from design.power import drive_power
-from fitting.errors import InputError
-from fitting.files import read_json
 from fitting.models import MechanicalSystem
-from fitting.units import GRAVITY_M_S2
+from seatbase.errors import InputError
+from seatbase.files import read_json
+from seatbase.units import GRAVITY_M_S2
 
 FS_HZ = 1000.0
 RIG_SENSORS = ("seat_pan", "pelvis", "shoulder", "head")
@@ -155,7 +155,7 @@ def dummy_occupant(config: dict | None = None) -> Occupant:
 def model_occupant(parameters: dict | None = None, config: dict | None = None) -> Occupant:
     """The vertical 5-DOF occupant of fitting/ (default parameters: the shipped joint fit)."""
     from fitting.models import load_model, mechanical_system
-    from fitting.shipped import dataset_path
+    from seatbase.shipped import dataset_path
 
     occ = (config or load_rig_parameters())["occupant"]
     spec = load_model(occ["model"])

@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from design.noise import gaussian_pair
-from sysid.kernel_cache import cached_kernel
+from seatbase.kernel_cache import cached_kernel
 
 CODE = 2
 

@@ -31,7 +31,7 @@ import math
 import numpy as np
 import scipy.signal
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 TABLE_SEED_OFFSET = 6271   # the table's generator: seed + this (independent of the plant's)
 MEAN_SQUARE_S = 1.0        # time constant of the running mean square (s)

@@ -11,8 +11,8 @@ import numpy as np
 import scipy.signal
 
 from design.plants.base import Plant, PlantKind, register_plant
-from fitting.errors import InputError
-from sysid.kernel_cache import cached_kernel
+from seatbase.errors import InputError
+from seatbase.kernel_cache import cached_kernel
 
 CODE = 1
 FS_HZ = 1000.0

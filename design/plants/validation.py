@@ -25,7 +25,7 @@ import numpy as np
 from design import metrics
 from design.plants.rig_twin import load_rig_parameters
 from design.scenarios import Scenario, Segment, get_scenario
-from fitting.units import GRAVITY_M_S2 as G
+from seatbase.units import GRAVITY_M_S2 as G
 
 CALIBRATED = "table_delay_wander_rms_s"
 TARGET_DB = 30.0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import re
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 MAX_GRID_POINTS = 10_000
 _NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")

@@ -76,8 +76,8 @@ from design.controllers.common import response_at
 from design.export import load_controller
 from design.robustness.grid import _check_grid
 from design.scenarios import Scenario
-from fitting.errors import InputError
-from fitting.files import atomic_write_json, sha256_of_file
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_json, sha256_of_file
 
 FORMAT = "activeseat-robustness"
 FORMAT_VERSION = 1

@@ -11,7 +11,7 @@ import numpy as np
 
 from design.benchmark.record import frequency_key
 from design.robustness.map import RobustnessMap, _wrap_deg
-from fitting.files import atomic_write_bytes
+from seatbase.files import atomic_write_bytes
 
 
 def robustness_png(result: RobustnessMap) -> bytes:

@@ -114,8 +114,8 @@ def run_case(case: dict) -> dict:
 def _shipped_parameters() -> dict:
     """The shipped fit's parameter values (the base of ``body.<parameter>`` inputs)."""
     from design.plants.rig_twin import load_rig_parameters
-    from fitting.files import read_json
-    from fitting.shipped import dataset_path
+    from seatbase.files import read_json
+    from seatbase.shipped import dataset_path
 
     return dict(read_json(dataset_path(load_rig_parameters()["occupant"]["fit"]))["parameters"])
 

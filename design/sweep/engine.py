@@ -35,8 +35,8 @@ from design.sweep.case import run_case
 from design.sweep.plan import Case, Plan, make_plan
 from design.sweep.results import ResultsWriter, existing_keys
 from design.sweep.spec import Sweep
-from fitting.errors import InputError
-from fitting.files import atomic_write_json, atomic_write_text, read_json
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_json, atomic_write_text, read_json
 
 MANIFEST = "sweep.json"
 FORMAT = "activeseat-sweep"

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from design.sweep.summary import HEADLINE, _pyplot, _save
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 POWER = "electrical_power_mean_w"
 IDLE = "electrical_power_idle_w"

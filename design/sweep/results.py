@@ -1,7 +1,7 @@
 """The result rows of a sweep: one Parquet file per case under ``DIR/results/``.
 
 A row is written as ``DIR/results/<case_key>.parquet`` through a temporary file and a rename
-(:func:`fitting.files.atomic_write_bytes`): a crash leaves complete rows only (a temporary file
+(:func:`seatbase.files.atomic_write_bytes`): a crash leaves complete rows only (a temporary file
 starts with "." and is not part of the dataset), and writing a case again replaces its one file,
 so a case can never have two rows. ``pandas.read_parquet(DIR / "results")`` reads them all.
 
@@ -21,7 +21,7 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from fitting.files import atomic_write_bytes
+from seatbase.files import atomic_write_bytes
 
 
 def results_dir(out: str | Path) -> Path:

@@ -40,9 +40,9 @@ import pandas as pd
 import scipy.stats
 
 from design.sweep.case import BaseInfo, resolve_base
-from fitting.errors import InputError
-from fitting.files import read_text
 from fitting.models import load_model
+from seatbase.errors import InputError
+from seatbase.files import read_text
 
 DESIGNS = ("full-factorial", "random", "latin-hypercube")
 TOP_KEYS = ("plant", "scenario", "controllers", "design", "seed", "samples", "options",

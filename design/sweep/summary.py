@@ -21,8 +21,8 @@ import pandas as pd
 
 from design.sweep.engine import MANIFEST
 from design.sweep.results import results_dir
-from fitting.errors import InputError
-from fitting.files import atomic_write_bytes, read_json
+from seatbase.errors import InputError
+from seatbase.files import atomic_write_bytes, read_json
 
 HEADLINE = "attenuation_db"
 SUMMARY_METRICS = (HEADLINE, "command_peak", "saturated_fraction")

@@ -1,4 +1,4 @@
-"""Channel units the tools can interpret, and their one spelling.
+"""Units: the physical constants every layer shares, and the channel units the tools can interpret.
 
 Lab files spell units many ways (``m/s^2``, ``m/s²``, ``m/s2``, ``m s^-2``). A channel's unit
 is mapped to one canonical spelling here; a unit that is not in the table is an error, not a
@@ -8,7 +8,9 @@ and PATH.json says so.
 
 from __future__ import annotations
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
+
+GRAVITY_M_S2 = 9.80665  # standard acceleration of gravity (ISO 80000-3), m/s^2
 
 _SPELLINGS = {
     "": ("", "none"),

@@ -3,10 +3,10 @@
 numba re-validates a cached function by the timestamp of its own source file only, not of the
 functions it calls: a loop that inlines an edited kernel would be served stale from its cache.
 :func:`cached_kernel` is ``numba.njit(cache=True, ...)`` with the cache in a folder named by a
-hash of every Python source of the ``sysid`` and ``design`` packages (and the numba and Python
-versions): an edited kernel, or a new release, gets a new folder and is compiled afresh, and
-nothing ever has to be deleted by hand. The folder is ``$ACTIVESEAT_CACHE_DIR/numba/<key>``,
-else ``$XDG_CACHE_HOME/activeseat/numba/<key>`` or ``~/.cache/activeseat/numba/<key>``
+hash of every Python source of :data:`KEYED_PACKAGES` (and the numba and Python versions): an
+edited kernel, or a new release, gets a new folder and is compiled afresh, and nothing ever has
+to be deleted by hand. The folder is ``$ACTIVESEAT_CACHE_DIR/numba/<key>``, else
+``$XDG_CACHE_HOME/activeseat/numba/<key>`` or ``~/.cache/activeseat/numba/<key>``
 (``$NUMBA_CACHE_DIR``, when set, is used as the root instead). Old keys' folders are left for
 the user to remove; each holds only compiled code.
 """
@@ -23,7 +23,7 @@ import numba
 from numba.core import config
 
 CACHE_ENV = "ACTIVESEAT_CACHE_DIR"
-KEYED_PACKAGES = ("sysid", "design")
+KEYED_PACKAGES = ("seatbase", "sysid", "design")
 
 
 @functools.cache

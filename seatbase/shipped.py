@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
 

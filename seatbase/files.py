@@ -10,7 +10,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from fitting.errors import InputError
+from seatbase.errors import InputError
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
