@@ -82,7 +82,7 @@ def _benchmark(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from design import benchmark
-    from design.benchmark.plots import write_plots
+    from design.benchmark.run_plots import write_plots
     from design.scenarios import base_signal
 
     if args.seed < 0:
@@ -144,7 +144,7 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 def _calibrate_fit(as_json: bool) -> int:
     from design.plants.rig_twin import load_rig_parameters
-    from design.plants.validation import (
+    from design.plants.twin_validation import (
         TARGET_DB,
         derive_online_time_constant_s,
         fit_calibration,
@@ -174,7 +174,7 @@ def _calibrate_fit(as_json: bool) -> int:
 
 
 def _calibrate_validate(as_json: bool) -> int:
-    from design.plants.validation import format_validation, validation_rows
+    from design.plants.twin_validation import format_validation, validation_rows
 
     table = validation_rows()
     print(json.dumps(table, indent=2) if as_json else format_validation(table))

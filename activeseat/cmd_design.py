@@ -15,7 +15,7 @@ from design.export import (
     write_controller,
 )
 from seatbase.errors import InputError
-from sysid.comfort import WEIGHTINGS
+from sysid.iso2631 import WEIGHTINGS
 
 
 def _numbers(text: str | None, option: str) -> list[float] | None:

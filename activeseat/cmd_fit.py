@@ -93,7 +93,7 @@ def _bounds(path: str, spec) -> dict:
 
 def run_fit(args: argparse.Namespace) -> int:
     """``activeseat fit``: validate everything, fit, then write FIT.json (and the plot)."""
-    from fitting.plots import response_plot_png
+    from fitting.fit_plots import response_plot_png
 
     spec = load_model(args.model)
     data = read_response_csv(args.data)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import math
 from pathlib import Path
@@ -163,12 +162,6 @@ def _check_out(path: str, suffix: str, setting: str = "--out") -> None:
         raise InputError(f"{setting} {path}: expected a {suffix} file")
 
 
-def _png(fig) -> bytes:
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110)
-    return buffer.getvalue()
-
-
 def _excite(args: argparse.Namespace) -> int:
     from sysid import excitation as ex
     from sysid.timeseries import write_recording
@@ -230,8 +223,8 @@ def _spectra(args: argparse.Namespace) -> int:
     from seatbase.units import ratio_unit
     from sysid.frf import measured_frf
     from sysid.lab_files import read_measurement, write_frf_uff58
+    from sysid.path_validation import frf_plot_png
     from sysid.spectra import amplitude_dependence, frf_estimates, stepped_sine_transmissibility
-    from sysid.validation import frf_plot_png
 
     _check_out(args.out, ".json")
     if args.plot:
@@ -301,8 +294,8 @@ def _spectra(args: argparse.Namespace) -> int:
 def _identify(args: argparse.Namespace) -> int:
     from sysid.identify import identify_path
     from sysid.lab_files import is_frf_file, read_frf_uff58, read_measurement
+    from sysid.path_plots import path_bode_png
     from sysid.paths import save_path
-    from sysid.plots import path_bode_png
 
     _check_out(args.out, ".json")
     inputs = [c.strip() for item in (args.input or []) for c in item.split(",") if c.strip()]
@@ -400,7 +393,7 @@ def _modal_plot(model, args) -> bytes:
     from sysid.frf import measured_frf
     from sysid.lab_files import is_frf_file, read_frf_uff58, read_measurement
     from sysid.modal_frf import ModalModel
-    from sysid.validation import frf_plot_png
+    from sysid.path_validation import frf_plot_png
 
     outputs = list(model.outputs)
     if is_frf_file(args.data):

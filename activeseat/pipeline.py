@@ -26,22 +26,22 @@ from tqdm import tqdm
 from activeseat.report import headline_findings, render_report, report_sections
 from design import benchmark
 from design.benchmark.identification import IDENT_DURATION_S
-from design.benchmark.plots import write_plots
+from design.benchmark.run_plots import write_plots
 from design.export import design_from_files, export, write_controller
-from design.plants.validation import SEED as VALIDATION_SEED
-from design.plants.validation import validation_rows
+from design.plants.twin_validation import SEED as VALIDATION_SEED
+from design.plants.twin_validation import validation_rows
 from design.robustness import robustness_map
 from design.runtime import Runtime
 from design.scenarios import get_scenario
 from fitting.compare import THESIS_MODEL, compare_models, format_table, target_data
 from fitting.fit import fit_model
+from fitting.fit_plots import response_plot_png
 from fitting.models import load_model, thesis_parameters
-from fitting.plots import response_plot_png
 from seatbase.errors import InputError
 from seatbase.files import atomic_write_bytes, atomic_write_json, sha256_of_file
 from sysid.identify import identify_path
+from sysid.path_plots import path_bode_png
 from sysid.paths import save_path
-from sysid.plots import path_bode_png
 from sysid.reproduce import online_identification, online_identification_plot
 from sysid.timeseries import read_recording
 
@@ -307,15 +307,15 @@ COMFORT_CONTROLLERS = (("lqg", "effort_weight", "EFFORT_GRID"),
 
 def run_comfort_stage(out_dir: str | Path, quick: bool = False, seed: int = 0) -> dict:
     """The Wk-weighted designs against the raw-error ones on the ISO 8608 road, at equal
-    command power (:func:`design.benchmark.comfort.equal_power_comparison`; ``quick``: not
+    command power (:func:`design.benchmark.comfort_gain.equal_power_comparison`; ``quick``: not
     run)."""
     if quick:
         return {"run": False, "reason": "not run with --quick"}
-    from design.benchmark import comfort
+    from design.benchmark import comfort_gain
 
     t0 = time.perf_counter()
-    results = [comfort.equal_power_comparison(COMFORT_SCENARIO, kind, seed, option=option,
-                                              values=getattr(comfort, grid))
+    results = [comfort_gain.equal_power_comparison(COMFORT_SCENARIO, kind, seed, option=option,
+                                                   values=getattr(comfort_gain, grid))
                for kind, option, grid in COMFORT_CONTROLLERS]
     path = atomic_write_json(Path(out_dir) / "comfort" / "COMFORT.json", results)
     return {"run": True, "scenario": COMFORT_SCENARIO, "comparisons": results,

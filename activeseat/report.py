@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
 
-from design.benchmark.table import format_bound
+from design.benchmark.terminal_table import format_bound
 from design.sweep.pareto import metric_label
 
 
@@ -34,16 +33,6 @@ class Section:
     paragraphs: list[str] = field(default_factory=list)
     tables: list[tuple[str, pd.DataFrame]] = field(default_factory=list)
     figures: list[tuple[str, bytes]] = field(default_factory=list)
-
-
-def figure_png(figure) -> bytes:
-    """Return a matplotlib figure as PNG bytes and close it."""
-    import matplotlib.pyplot as plt
-
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
-    plt.close(figure)
-    return buffer.getvalue()
 
 
 _STYLE = """

@@ -26,7 +26,7 @@ REPEATS = 10
 KERNEL_MODULES = ("design.noise", "design.controllers.common", "design.controllers.fxlms",
                   "design.controllers.online", "design.controllers.broadband",
                   "design.controllers.lqg", "design.controllers.ffpi",
-                  "design.controllers.kernel", "design.plants.rig_twin_kernel",
+                  "design.controllers.controller_dispatch", "design.plants.rig_twin_kernel",
                   "design.plants.thesis_sim", "design.plants.identified", "sysid.adaptive")
 
 

@@ -7,9 +7,10 @@ and returns y(n+1). An optional command path (:func:`command_path`: a gain and t
 all-pass sections) sits between the controller and the plant, so that the true secondary path
 can differ from the one the controller was designed on (robustness maps, drift sweeps); the
 recorded command is the controller's. For the built-in controller kinds and plants the loop
-calls the two dispatching kernels (:func:`design.controllers.kernel.controller_kernel` on the
-controller's code, :func:`design.plants.kernel.plant_step` on the plant's code), so one cached
-compilation serves every pair. A controller or plant whose kernel lives outside this package
+calls the two dispatching kernels
+(:func:`design.controllers.controller_dispatch.controller_kernel` on the controller's code,
+:func:`design.plants.plant_dispatch.plant_step` on the plant's code), so one cached compilation
+serves every pair. A controller or plant whose kernel lives outside this package
 runs through :func:`_loop_generic`, which takes both kernels as arguments and is compiled once
 per process (numba cannot cache functions that take other compiled functions as arguments).
 :func:`run_closed_loop_probed` also stores chosen plant states at every sample (the actuator
@@ -22,8 +23,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from design.controllers.kernel import controller_kernel
-from design.plants.kernel import BUILTIN_CODES, plant_step
+from design.controllers.controller_dispatch import controller_kernel
+from design.plants.plant_dispatch import BUILTIN_CODES, plant_step
 from seatbase.errors import InputError
 from seatbase.kernel_cache import cached_kernel
 

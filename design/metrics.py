@@ -1,6 +1,6 @@
 """Benchmark metrics: tone attenuation, ISO 2631-1 Wk weighting, r.m.s. and VDV, settling time.
 
-Wk (ISO 2631-1 Annex A): the digital weighting of :mod:`sysid.comfort` (bilinear, pre-warped
+Wk (ISO 2631-1 Annex A): the digital weighting of :mod:`sysid.iso2631` (bilinear, pre-warped
 corners; within 1.4 % of the analog magnitude over 0.5-80 Hz at 1 kHz, tested there).
 
 Attenuation at a tone: the amplitude of a least-squares sine/cosine fit at the exact target
@@ -23,13 +23,13 @@ import scipy.ndimage
 import scipy.signal
 
 from seatbase.errors import InputError
-from sysid import comfort
+from sysid import iso2631
 
 
 def comfort_filter(acceleration, fs_hz: float, name: str = "Wk") -> np.ndarray:
     """The acceleration (m/s^2, or rad/s^2 for a rotational weighting) weighted by
-    :mod:`sysid.comfort`'s digital weighting ``name``, from rest."""
-    return scipy.signal.sosfilt(comfort.sos(name, fs_hz), np.asarray(acceleration, dtype=float))
+    :mod:`sysid.iso2631`'s digital weighting ``name``, from rest."""
+    return scipy.signal.sosfilt(iso2631.sos(name, fs_hz), np.asarray(acceleration, dtype=float))
 
 
 def rms(x) -> float:

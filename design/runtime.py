@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from design.controllers import Controller
-from design.controllers.kernel import controller_kernel
+from design.controllers.controller_dispatch import controller_kernel
 from design.export import load_controller
 from seatbase.errors import InputError
 from seatbase.kernel_cache import cached_kernel

@@ -2,7 +2,7 @@
 
 The FRFs of the input to every output are measured on the excited band (``sysid.frf``), the
 modes identified with common poles (``sysid.modal_frf``), and the model validated on data it
-was not fitted to (``sysid.validation``): another record when one is given, else the last 30 %
+was not fitted to (``sysid.path_validation``): another record when one is given, else the last 30 %
 of the steady periods (periodic excitation, at least one) or of the samples (random
 excitation). FRF files (UFF 58) are identified directly, without validation.
 """
@@ -16,9 +16,9 @@ from seatbase.units import ratio_unit
 from sysid import modal
 from sysid.frf import MeasuredFrf, measured_frf
 from sysid.modal_frf import ModalIdentification, identify_modes
+from sysid.path_validation import periodic_validation, time_validation
 from sysid.paths import PathModel
 from sysid.timeseries import Recording
-from sysid.validation import periodic_validation, time_validation
 
 HOLDOUT_FRACTION = 0.3
 

@@ -14,7 +14,7 @@ model is then sum_k r_k / (s - lambda_k) + conj, plus residual terms, see ``sysi
 and ``gain`` is each mode's term at s = 0), ``outputs`` (all outputs fitted with common poles;
 ``output``, ``taps``, ``gain`` and ``fit_percent`` are those of the first), ``taps_by_output``,
 ``units`` (``input``, ``outputs`` name -> unit, ``gain`` of ``output``), ``band_hz``,
-``estimation`` (FRF estimator and settings), ``validation`` (per output, ``sysid.validation``),
+``estimation`` (FRF estimator and settings), ``validation`` (per output, ``sysid.path_validation``),
 and in ``modes``: ``frequency_std_hz``, ``damping_std`` (standard uncertainties),
 ``gain_by_output``, ``residue_re_by_output``, ``residue_im_by_output`` (name -> list per mode),
 ``residual_high_by_output`` and ``residual_low_by_output`` (name -> number).

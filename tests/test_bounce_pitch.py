@@ -7,8 +7,8 @@ import pytest
 
 from design.plants import build_plant
 from design.plants.bounce_pitch import heave_pitch
-from design.plants.kernel import open_loop_multichannel
-from design.plants.table import (
+from design.plants.plant_dispatch import open_loop_multichannel
+from design.plants.shaker_table import (
     CHANNEL_SEED_STRIDE,
     actual_base,
     actual_base_multichannel,

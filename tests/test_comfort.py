@@ -1,4 +1,4 @@
-"""ISO 2631-1 weightings (sysid.comfort) against the standard's tabulated values; r.m.s. and VDV.
+"""ISO 2631-1 weightings (sysid.iso2631) against the standard's tabulated values; r.m.s. and VDV.
 
 Tabulated values: ISO 2631-1:1997 Table 3 (Wk, Wd, Wf) and Table 4 (Wc, We), weighting factors
 x 1000 at the nominal one-third-octave frequencies, as reproduced in a public ISO 2631 analysis
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from seatbase.errors import InputError
-from sysid import comfort
+from sysid import iso2631
 
 NOMINAL_HZ = [0.1, 0.125, 0.16, 0.2, 0.25, 0.315, 0.4, 0.5, 0.63, 0.8, 1, 1.25, 1.6, 2, 2.5,
               3.15, 4, 5, 6.3, 8, 10, 12.5, 16, 20, 25, 31.5, 40, 50, 63, 80]
@@ -38,51 +38,51 @@ WF = [24.2, 37.7, 59.7, 97.1, 157, 267, 461, 695, 895, 1006, 992, 854, 619, 384,
 
 @pytest.mark.parametrize("name", sorted(TABLE))
 def test_analog_weighting_matches_the_standards_table(name):
-    gain = comfort.weighting_gain(name, NOMINAL_HZ)
+    gain = iso2631.weighting_gain(name, NOMINAL_HZ)
     np.testing.assert_allclose(gain * 1000, TABLE[name], rtol=0.01)
 
 
 def test_motion_sickness_weighting_matches_the_table():
-    np.testing.assert_allclose(comfort.weighting_gain("Wf", WF_HZ) * 1000, WF, rtol=0.01)
+    np.testing.assert_allclose(iso2631.weighting_gain("Wf", WF_HZ) * 1000, WF, rtol=0.01)
 
 
 @pytest.mark.parametrize("name", ["Wk", "Wd", "We", "Wc"])
 def test_digital_weighting_within_the_stated_error(name):
-    assert comfort.digital_error(name, 1000.0) < 0.015
+    assert iso2631.digital_error(name, 1000.0) < 0.015
     f = np.array(NOMINAL_HZ[7:])
-    digital = np.abs(comfort.digital_response(name, 1000.0, f))
+    digital = np.abs(iso2631.digital_response(name, 1000.0, f))
     np.testing.assert_allclose(digital * 1000, np.array(TABLE[name][7:]), rtol=0.02)
-    assert comfort.digital_error("Wf", 1000.0, (0.02, 4.0)) < 0.001
+    assert iso2631.digital_error("Wf", 1000.0, (0.02, 4.0)) < 0.001
 
 
 def test_analog_tf_equals_the_product_of_sections():
-    num, den = comfort.analog_tf("Wk")
+    num, den = iso2631.analog_tf("Wk")
     s = 2j * np.pi * np.array([0.7, 6.3, 40.0])
     np.testing.assert_allclose(np.polyval(num, s) / np.polyval(den, s),
-                               comfort.analog_response("Wk", [0.7, 6.3, 40.0]), rtol=1e-12)
+                               iso2631.analog_response("Wk", [0.7, 6.3, 40.0]), rtol=1e-12)
 
 
 def test_rms_and_vdv_of_a_sinusoid_are_analytic():
     fs, amp, f, dur = 1000.0, 2.0, 6.3, 20.0
     t = np.arange(int(fs * dur)) / fs
     a = amp * np.sin(2 * math.pi * f * t)
-    gain = float(comfort.weighting_gain("Wk", f))
-    steady = comfort.weight(a, fs, "Wk")[int(5 * fs):]       # past the filter's transient
-    assert comfort.weighted_rms(steady, fs, None) == pytest.approx(gain * amp / math.sqrt(2),
+    gain = float(iso2631.weighting_gain("Wk", f))
+    steady = iso2631.weight(a, fs, "Wk")[int(5 * fs):]       # past the filter's transient
+    assert iso2631.weighted_rms(steady, fs, None) == pytest.approx(gain * amp / math.sqrt(2),
                                                                    rel=0.015)
     # VDV of a sine of amplitude A over T: A (3 T / 8)^(1/4)
-    assert comfort.vdv(steady, fs, None) == pytest.approx(gain * amp * (3 * 15.0 / 8) ** 0.25,
+    assert iso2631.vdv(steady, fs, None) == pytest.approx(gain * amp * (3 * 15.0 / 8) ** 0.25,
                                                           rel=0.015)
-    assert comfort.vdv(a, fs, None) == pytest.approx(amp * (3 * dur / 8) ** 0.25, rel=1e-3)
-    assert comfort.weighted_rms(a, fs, "Wd") < 0.4 * comfort.weighted_rms(a, fs, "Wk")
+    assert iso2631.vdv(a, fs, None) == pytest.approx(amp * (3 * dur / 8) ** 0.25, rel=1e-3)
+    assert iso2631.weighted_rms(a, fs, "Wd") < 0.4 * iso2631.weighted_rms(a, fs, "Wk")
 
 
 @pytest.mark.parametrize(("call", "message"), [
-    (lambda: comfort.weight(np.ones(10), 1000.0, "Wz"), "unknown name 'Wz'"),
-    (lambda: comfort.weight(np.ones(10), 150.0, "Wk"), "must exceed 200 Hz"),
-    (lambda: comfort.weight(np.array([1.0, np.nan]), 1000.0, "Wk"), "NaN"),
-    (lambda: comfort.weighting_gain("We", [-1.0]), "frequency_hz"),
-    (lambda: comfort.vdv(np.ones((2, 2)), 1000.0), "1-D"),
+    (lambda: iso2631.weight(np.ones(10), 1000.0, "Wz"), "unknown name 'Wz'"),
+    (lambda: iso2631.weight(np.ones(10), 150.0, "Wk"), "must exceed 200 Hz"),
+    (lambda: iso2631.weight(np.array([1.0, np.nan]), 1000.0, "Wk"), "NaN"),
+    (lambda: iso2631.weighting_gain("We", [-1.0]), "frequency_hz"),
+    (lambda: iso2631.vdv(np.ones((2, 2)), 1000.0), "1-D"),
 ])
 def test_bad_input_is_one_line(call, message):
     with pytest.raises(InputError, match=message) as info:

@@ -11,7 +11,7 @@ seat pan over the last 10 s, uncontrolled 0.500 m/s^2; command in V):
 
 At the kind's default effort weight neither meets "lower weighted r.m.s. at no more command
 power"; the same effort weight is not the same command power in the two costs. On fronts over
-the effort weight (design.benchmark.comfort.equal_power_comparison, rho 1e-3 ... 1) the
+the effort weight (design.benchmark.comfort_gain.equal_power_comparison, rho 1e-3 ... 1) the
 Wk-weighted LQG reaches 0.302 m/s^2 (rho 0.1) at 0.4716 V, no more than the raw default's
 0.4719 V: +0.66 dB at equal command (and at equal electrical power, 29.15 W against 29.41 W),
 and at least +0.65 dB over every raw point the weighted front reaches. The broadband FXLMS
@@ -23,7 +23,7 @@ front reaches 0.4465 m/s^2 (leakage 3e-4, 0.0918 V) at no more than the raw defa
 import numpy as np
 import pytest
 
-from design.benchmark.comfort import (
+from design.benchmark.comfort_gain import (
     LEAKAGE_GRID,
     comfort_comparison,
     equal_power_comparison,
@@ -108,7 +108,7 @@ def test_records_weight_each_sensor_by_its_axis():
     from types import SimpleNamespace
 
     from design.benchmark.record import _comfort
-    from sysid import comfort
+    from sysid import iso2631
 
     fs, n = 1000.0, 6000
     rng = np.random.default_rng(3)
@@ -118,9 +118,9 @@ def test_records_weight_each_sensor_by_its_axis():
     out = _comfort(scenario, plant, SimpleNamespace(segment_bounds=[(0, n)]), off, on, 1000)
     assert out["comfort_weighting"] == {"seat_pan_heave": "Wk", "seat_pan_pitch": "We"}
     for c, (sensor, name) in enumerate(out["comfort_weighting"].items()):
-        expected = np.sqrt(np.mean(comfort.weight(on[:, c], fs, name)[n - 3000:] ** 2))
+        expected = np.sqrt(np.mean(iso2631.weight(on[:, c], fs, name)[n - 3000:] ** 2))
         assert out["wk_rms_after"][sensor] == pytest.approx(expected, rel=1e-12)
     # We and Wk differ on white noise: the pitch value is not a Wk value under another name
     assert out["wk_rms_after"]["seat_pan_pitch"] != pytest.approx(
-        np.sqrt(np.mean(comfort.weight(on[:, 1], fs, "Wk")[n - 3000:] ** 2)), rel=0.05)
+        np.sqrt(np.mean(iso2631.weight(on[:, 1], fs, "Wk")[n - 3000:] ** 2)), rel=0.05)
     assert out["comfort"]["weighting"] == "We"

@@ -14,7 +14,7 @@ from design.controllers import design_controller
 from design.export import load_controller, write_controller
 from design.runtime import Runtime
 from seatbase.errors import InputError
-from sysid import comfort
+from sysid import iso2631
 from sysid.paths import PathModel
 
 FS = 1000.0
@@ -52,14 +52,14 @@ def test_weighted_update_is_the_raw_update_on_weighted_signals():
     secondary = _secondary()
     impulse = np.zeros(n)
     impulse[: secondary.taps.size] = secondary.taps
-    w_taps = comfort.weight(impulse, FS, "Wk")
+    w_taps = iso2631.weight(impulse, FS, "Wk")
     raw = design_controller("fxlms-broadband", PathModel("fir", FS, "u", "e", w_taps),
                             filter_taps=32, reference_rms=0.3, mu_bar=0.05)
     document = json.loads(json.dumps(raw.config, default=_plain))
     document["coefficients"]["normalization_floor"] = _broadband("Wk").config["coefficients"][
         "normalization_floor"]
     raw = load_controller_from(document)
-    replay = Runtime(raw).run(comfort.weight(error, FS, "Wk"), reference)
+    replay = Runtime(raw).run(iso2631.weight(error, FS, "Wk"), reference)
     scale = float(np.max(np.abs(weighted)))
     assert scale > 1e-3
     np.testing.assert_allclose(weighted, replay, rtol=1e-9, atol=1e-9 * scale)
@@ -90,7 +90,7 @@ def test_weighting_is_recorded_and_checked(tmp_path):
     schema_names = json.loads((Path(__file__).resolve().parents[1] / "design" / "schema"
                                / "controller.schema.json").read_text())["$defs"][
         "comfort_weighting"]["oneOf"][1]["properties"]["name"]["enum"]
-    assert schema_names == list(comfort.WEIGHTINGS)
+    assert schema_names == list(iso2631.WEIGHTINGS)
     unstable = json.loads(path.read_text())
     unstable["coefficients"]["comfort_weighting"]["sos"][0][5] = 1.5
     with pytest.raises(InputError, match=r"comfort_weighting.sos\[0\]: the section is unstable"):
@@ -134,7 +134,7 @@ def test_weighted_lqg_model_carries_the_weighting_of_its_error():
     for k in range(u.size):
         y[k], yw[k] = cc @ x, h @ x
         x = a @ x + b * u[k]
-    np.testing.assert_allclose(yw, comfort.weight(y, FS, "Wk"), rtol=1e-9,
+    np.testing.assert_allclose(yw, iso2631.weight(y, FS, "Wk"), rtol=1e-9,
                                atol=1e-9 * np.max(np.abs(yw)))
     assert c["weights"]["lqr_r"] < c_raw["weights"]["lqr_r"]   # r on |W S|^2, W(2 Hz) ~ 0.53
 
@@ -165,7 +165,7 @@ def test_narrowband_tone_weights_change_the_rate_not_the_optimum():
     coefficients = design_controller("fxlms", secondary, frequencies_hz=[2.0, 6.0],
                                      comfort_weighting="Wk").config["coefficients"]
     np.testing.assert_allclose(coefficients["tone_weights"],
-                               comfort.weighting_gain("Wk", [2.0, 6.0]))
+                               iso2631.weighting_gain("Wk", [2.0, 6.0]))
     for e in result.values():       # both converge to the full cancellation of each tone
         assert _tone_amplitude(e[-2000:], 2.0) < 1e-3 and _tone_amplitude(e[-2000:], 6.0) < 1e-3
     early = slice(250, 750)          # |Wk(2 Hz)|^2 = 0.28: the 2 Hz tone converges slower

@@ -5,22 +5,22 @@ import pytest
 import scipy.signal
 
 from design import metrics
-from sysid import comfort
+from sysid import iso2631
 
 
 def test_comfort_filter_is_the_comfort_modules_weighting():
     x = np.random.default_rng(1).standard_normal(3000)
     for name in ("Wk", "We"):
         np.testing.assert_array_equal(metrics.comfort_filter(x, 1000.0, name),
-                                      comfort.weight(x, 1000.0, name))
+                                      iso2631.weight(x, 1000.0, name))
 
 
 def test_sensor_weighting_by_axis_suffix():
-    assert comfort.sensor_weighting("seat_pan_pitch") == "We"
-    assert comfort.sensor_weighting("base_pitch") == "We"
-    assert comfort.sensor_weighting("seat_pan_fore_aft") == "Wd"
+    assert iso2631.sensor_weighting("seat_pan_pitch") == "We"
+    assert iso2631.sensor_weighting("base_pitch") == "We"
+    assert iso2631.sensor_weighting("seat_pan_fore_aft") == "Wd"
     for vertical in ("seat_pan", "seat_pan_heave", "seat_pan_front", "head", "error"):
-        assert comfort.sensor_weighting(vertical) == "Wk"
+        assert iso2631.sensor_weighting(vertical) == "Wk"
 
 
 def test_vdv_of_sine():

@@ -18,7 +18,7 @@ from mimo_fir_plant import (
 )
 
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
-from design.controllers import design_controller, multichannel
+from design.controllers import design_controller, mimo_rules
 from seatbase.errors import InputError
 from sysid.mimo import MimoPath
 from sysid.paths import PathModel
@@ -76,12 +76,12 @@ def test_the_least_squares_optimum_predicts_an_overdetermined_loop(seat):
                   0.4 * np.exp(-0.5j)), 18.0: (0.3, 0.2 * np.exp(2j))}
     # sin(wt + phi) is the real part of -j e^{j phi} e^{jwt}
     phasors = np.array([[-1j * a for a in amplitudes[f]] for f in TONES])
-    predicted = multichannel.predicted_residual(s3, p3, FS, TONES, phasors)
+    predicted = mimo_rules.predicted_residual(s3, p3, FS, TONES, phasors)
     for k, f in enumerate(TONES):
         measured = [tone_amplitude(controlled[TAIL, i], f) for i in range(3)]
         np.testing.assert_allclose(measured, predicted["residual"][k], rtol=0.05)
         assert np.min(predicted["attenuation_db"][k]) < 20.0  # not everything cancels
-    square = multichannel.predicted_residual(s.taps, p.taps, FS, TONES, phasors)
+    square = mimo_rules.predicted_residual(s.taps, p.taps, FS, TONES, phasors)
     assert np.all(square["residual"] < 1e-9 * square["primary"])
 
 
@@ -96,13 +96,13 @@ def test_step_rules_time_constants_and_stability_check(seat):
                                           strict=True):
         assert max(tau_newton) < 0.2 * 1.1  # every mode at the time constant (delta = 1 %)
         assert max(tau_norm) > 0.2 * 0.9 * cond**2  # the weak mode: cond^2 times slower
-    report = multichannel.stability_report(s.taps, -s.taps, FS, TONES, np.full(3, 0.01),
+    report = mimo_rules.stability_report(s.taps, -s.taps, FS, TONES, np.full(3, 0.01),
                                            "newton")
     assert not report["stable"]  # an S_hat of the wrong sign: eigenvalues with Re < 0
     with pytest.raises(InputError, match="real part"):
-        multichannel.check_stability(s.taps, -s.taps, FS, TONES, np.full(3, 0.01), "newton",
+        mimo_rules.check_stability(s.taps, -s.taps, FS, TONES, np.full(3, 0.01), "newton",
                                      0.01, 0.0)
-    bound = multichannel.stability_report(s.taps, s.taps, FS, TONES, np.ones(3),
+    bound = mimo_rules.stability_report(s.taps, s.taps, FS, TONES, np.ones(3),
                                           "absolute")["step_bound"]
     with pytest.raises(InputError, match="stability bound"):
         design_controller("fxlms-mc", s, frequencies_hz=TONES, step_size=1.5 * max(bound))

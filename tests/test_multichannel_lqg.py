@@ -20,7 +20,7 @@ from mimo_fir_plant import (
 )
 
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
-from design.controllers import design_controller, lqg_mc_model, multichannel
+from design.controllers import design_controller, lqg_mc_model, mimo_rules
 from design.export import load_controller
 from seatbase.errors import InputError
 from sysid.mimo import MimoPath
@@ -82,9 +82,9 @@ def test_the_effort_weight_leaves_the_predicted_residual(seat, rho):
     controlled, _ = run_on_base(controller, plant, base)
     r = controller.config["coefficients"]["weights"]["lqr_r"]
     sigma = [np.linalg.svd(m, compute_uv=False)
-             for m in multichannel.response_matrix(s.taps, FS, TONES)]
+             for m in mimo_rules.response_matrix(s.taps, FS, TONES)]
     assert r == pytest.approx(rho * min(x[-1] for x in sigma) ** 2)
-    for f, s_f in zip(TONES, multichannel.response_matrix(s.taps, FS, TONES), strict=True):
+    for f, s_f in zip(TONES, mimo_rules.response_matrix(s.taps, FS, TONES), strict=True):
         d = _phasors(uncontrolled, f)
         predicted = d - s_f @ np.linalg.solve(s_f.conj().T @ s_f + r * np.eye(2),
                                               s_f.conj().T @ d)
@@ -117,7 +117,7 @@ def test_the_mimo_era_realisation_reproduces_s_hat(seat):
     error = np.linalg.norm(fit - s.taps) / np.linalg.norm(s.taps)
     assert error < 0.02 and a.shape[0] <= 2 * lqg_mc_model.ERA_MAX_ORDER_PER_COMMAND
     model = lqg_mc_model.model_response(a, b, c, FS, TONES)
-    fir = multichannel.response_matrix(s.taps, FS, TONES)
+    fir = mimo_rules.response_matrix(s.taps, FS, TONES)
     assert np.max(np.abs(model - fir) / np.abs(fir)) < 0.05  # 1 to 3 % at the tones
     notes = design_controller("lqg-mc", s, frequencies_hz=TONES).config["design"]
     assert notes["era_relative_error"] == pytest.approx(error)
@@ -186,7 +186,7 @@ def test_lqg_mc_on_the_validated_bounce_pitch_twin():
     and rear sensors): lqg-mc reduces heave and pitch at 6 and 12 Hz, the ganged lqg only heave."""
     from design.benchmark.harness import _initial_plant, scenario_plant
     from design.benchmark.identification import identify_multichannel_paths
-    from design.plants.table import actual_base_multichannel
+    from design.plants.shaker_table import actual_base_multichannel
     from design.scenarios import base_signal_multichannel, get_scenario
 
     scenario = get_scenario("rig-bounce-pitch")

@@ -14,8 +14,8 @@ from mimo_fir_plant import (
     tone_amplitude,
 )
 
-from design.controllers import Controller, design_controller, multichannel, online_mc
-from design.controllers.multichannel import response_matrix
+from design.controllers import Controller, design_controller, mimo_rules, online_mc
+from design.controllers.mimo_rules import response_matrix
 from seatbase.errors import InputError
 from sysid import adaptive_multi
 from sysid.mimo import MimoPath
@@ -128,7 +128,7 @@ def test_identified_off_line_then_designed_on_the_estimate(seat):
     relative = np.linalg.norm(shat - s.taps) / np.linalg.norm(s.taps)
     print(f"identified S_hat: relative tap error {relative:.4f} (4 s, mu0 = 0.1)")
     assert relative < 0.05
-    report = multichannel.stability_report(shat, s.taps, FS, TONES, np.full(3, 0.008), "newton")
+    report = mimo_rules.stability_report(shat, s.taps, FS, TONES, np.full(3, 0.008), "newton")
     assert report["stable"]
     controller = design_controller("fxlms-mc", MimoPath(FS, s.inputs, s.outputs, shat),
                                    frequencies_hz=TONES)

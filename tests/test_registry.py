@@ -9,11 +9,11 @@ import numpy as np
 from activeseat.cli import build_parser
 from design.benchmark import controller_names, design_for
 from design.controllers import CONTROLLER_KINDS, kinds
-from design.controllers.kernel import BUILTIN_CODES, controller_kernel
+from design.controllers.controller_dispatch import BUILTIN_CODES, controller_kernel
 from design.export import SCHEMA_PATH, schema
 from design.plants import PLANT_KINDS, build_plant
-from design.plants.kernel import BUILTIN_CODES as PLANT_CODES
-from design.plants.kernel import open_loop
+from design.plants.plant_dispatch import BUILTIN_CODES as PLANT_CODES
+from design.plants.plant_dispatch import open_loop
 
 
 def _subparser(name: str) -> argparse.ArgumentParser:

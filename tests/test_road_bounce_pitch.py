@@ -11,8 +11,8 @@ from design import road
 from design.benchmark import controllers_for, simulate_run
 from design.benchmark.harness import scenario_plant
 from design.benchmark.multichannel import design_multichannel
-from design.plants.kernel import open_loop_multichannel
-from design.plants.table import actual_base_multichannel
+from design.plants.plant_dispatch import open_loop_multichannel
+from design.plants.shaker_table import actual_base_multichannel
 from design.scenarios import base_signal, base_signal_multichannel, get_scenario, parse_scenario
 from seatbase.errors import InputError
 

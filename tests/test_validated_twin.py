@@ -16,8 +16,8 @@ from design.controllers import design_controller, rules
 from design.controllers.online import OnlineOptions, with_identification_noise
 from design.plants import build_plant
 from design.plants.rig_twin_kernel import RP_GAIN, RP_REAL
-from design.plants.table import actual_base
-from design.plants.validation import _row, format_validation
+from design.plants.shaker_table import actual_base
+from design.plants.twin_validation import _row, format_validation
 from design.scenarios import base_signal, get_scenario
 from seatbase.errors import InputError
 from sysid.paths import PathModel
@@ -152,7 +152,7 @@ def test_with_realism_only_touches_rig_scenarios():
 
 
 def test_adaptation_period_is_a_settling_time():
-    from design.plants.validation import adaptation_period_s
+    from design.plants.twin_validation import adaptation_period_s
 
     fs = 100.0
     t = np.arange(int(40 * fs)) / fs
@@ -185,7 +185,7 @@ def test_calibrate_options_are_exclusive(capsys):
 
 def test_shipped_online_time_constant_is_the_derived_one():
     from design.plants.rig_twin import load_rig_parameters
-    from design.plants.validation import derive_online_time_constant_s
+    from design.plants.twin_validation import derive_online_time_constant_s
 
     shipped = load_rig_parameters()["validated"]["online_time_constant_s"]
     assert derive_online_time_constant_s() == shipped

@@ -18,7 +18,7 @@ from design.benchmark.harness import (
     uncontrolled,
     with_realism,
 )
-from design.benchmark.table import format_table
+from design.benchmark.terminal_table import format_table
 
 __all__ = ["RunData", "check_controller", "controller_names", "controllers_for", "design_for",
            "format_table", "resolve_scenario", "run", "run_suite", "scenario_paths",

@@ -27,7 +27,7 @@ from design.benchmark.record import build_record, power_results
 from design.closed_loop import NO_COMMAND_PATH, command_path, run_closed_loop_probed
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
 from design.plants import PLANT_KINDS, Plant, build_plant, resolve_plant
-from design.plants.table import actual_base
+from design.plants.shaker_table import actual_base
 from design.power import actuator_probe
 from design.scenarios import Scenario, base_signal, get_scenario, shipped_scenarios
 from seatbase.errors import InputError
@@ -157,7 +157,8 @@ def _identify(scenario: Scenario, seed: int):
 
 def table_base(plant: Plant, scenario: Scenario, seed: int) -> np.ndarray:
     """The base acceleration the table really produces for the scenario's demand (m/s^2):
-    the demand itself, or the validated rig twin's table motion (:mod:`design.plants.table`)."""
+    the demand itself, or the validated rig twin's table motion
+    (:mod:`design.plants.shaker_table`)."""
     return actual_base(plant, base_signal(scenario, seed, plant.fs_hz).base_m_s2, seed)
 
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from design.plants import Plant
-from design.plants.table import actual_base, actual_base_multichannel
+from design.plants.shaker_table import actual_base, actual_base_multichannel
 from seatbase.errors import InputError
 from sysid.fir import fit_percent, identify_fir
 from sysid.mimo import identify_mimo_fir
@@ -28,7 +28,7 @@ def identify_paths(plant: Plant, error_sensor: str, taps: int, seed: int):
     """Return (S, P, S taps to every sensor): ``sysid.paths.PathModel`` FIR models of ``taps``
     taps to the error sensor, and a {sensor: FIR taps of S} map (for the optimum of each).
 
-    The base is the table's actual motion (:func:`design.plants.table.actual_base`: its floor
+    The base is the table's actual motion (:func:`design.plants.shaker_table.actual_base`: its floor
     while at rest, the measured table motion for P). The command noise comes from
     ``default_rng(seed + 7919)``; the two recordings use the plant's sensor-noise seeds
     ``seed + 1`` and ``seed + 2``.
@@ -69,9 +69,10 @@ def identify_multichannel_paths(plant: Plant, error_sensors, taps: int, seed: in
     channel at once, the table at rest (its floor, if any). P: independent white base demands in
     every base channel at once, at ``description["identification_base_rms"][name]`` (else
     ``Plant.identification_base_rms``), through the table's motion
-    (:func:`design.plants.table.actual_base_multichannel`: the regressor is what the reference
-    accelerometers measure), no command. 20 s each; noises from ``default_rng(seed + 7919)``,
-    the recordings on the plant's noise seeds ``seed + 1`` and ``seed + 2``.
+    (:func:`design.plants.shaker_table.actual_base_multichannel`: the regressor is what the
+    reference accelerometers measure), no command. 20 s each; noises from
+    ``default_rng(seed + 7919)``, the recordings on the plant's noise seeds ``seed + 1`` and
+    ``seed + 2``.
     """
     rng = np.random.default_rng(int(seed) + 7919)
     n = int(IDENT_DURATION_S * plant.fs_hz)

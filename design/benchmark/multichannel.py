@@ -40,7 +40,7 @@ from design.benchmark.identification import identify_multichannel_paths
 from design.benchmark.record import build_record, power_results
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel_probed
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
-from design.plants.table import actual_base_multichannel
+from design.plants.shaker_table import actual_base_multichannel
 from design.power import actuator_probe
 from design.scenarios import Scenario, base_signal, base_signal_multichannel
 from seatbase.errors import InputError

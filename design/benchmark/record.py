@@ -20,7 +20,7 @@ import numpy as np
 
 from design import metrics
 from design.power import actuator_signals, electrical_power_w, idle_power_w, power_summary
-from sysid import comfort
+from sysid import iso2631
 
 NO_POWER_MODEL = "none: the plant has no drive power model"
 
@@ -87,7 +87,7 @@ def _peak_results(scenario, plant, exc, off, on, switch_on) -> dict | None:
 def _comfort(scenario, plant, exc, off, on, switch_on) -> dict:
     """Comfort-weighted r.m.s. and VDV per sensor over the last steady window, before and after,
     and the comfort gain 20 log10(before / after) of the weighted r.m.s. (dB). Each sensor is
-    weighted by its axis (:func:`sysid.comfort.sensor_weighting`: Wk, m/s^2 and m/s^1.75, for
+    weighted by its axis (:func:`sysid.iso2631.sensor_weighting`: Wk, m/s^2 and m/s^1.75, for
     the vertical ones; We, rad/s^2 and rad/s^1.75, for ``*_pitch``), named in
     ``comfort_weighting``; the ``wk_`` keys hold that weighting's values."""
     fs = plant.fs_hz
@@ -95,7 +95,7 @@ def _comfort(scenario, plant, exc, off, on, switch_on) -> dict:
     out = {"comfort_weighting": {}, "wk_rms_before": {}, "wk_rms_after": {}, "vdv_before": {},
            "vdv_after": {}}
     for c, sensor in enumerate(plant.sensor_names):
-        name = comfort.sensor_weighting(sensor)
+        name = iso2631.sensor_weighting(sensor)
         w_off = metrics.comfort_filter(off[:, c], fs, name)[last_lo:]
         w_on = metrics.comfort_filter(on[:, c], fs, name)[last_lo:]
         out["comfort_weighting"][sensor] = name

@@ -31,7 +31,7 @@ from design.controllers import (  # registers the kinds
 )
 from design.controllers.common import finite_number
 from design.controllers.controller import Controller, plain
-from design.controllers.kernel import controller_kernel
+from design.controllers.controller_dispatch import controller_kernel
 from design.controllers.registry import (
     CONTROLLER_KINDS,
     ControllerKind,

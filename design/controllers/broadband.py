@@ -51,7 +51,7 @@ from design.controllers.weighting import (
 )
 from seatbase.errors import InputError
 from seatbase.kernel_cache import cached_kernel
-from sysid import comfort
+from sysid import iso2631
 
 CODE = 3  # kernel code of fxlms-broadband (params[0])
 
@@ -188,7 +188,7 @@ def design_broadband(
         mu = float(np.ravel(step_size)[0])
         weighted = taps
         if comfort_weighting is not None:
-            weighted = comfort.weight(taps, float(secondary.fs_hz), comfort_weighting)
+            weighted = iso2631.weight(taps, float(secondary.fs_hz), comfort_weighting)
         bound = rules.broadband_bound(filter_taps, weighted, reference_rms)
         if not 0 < mu < bound:
             raise InputError(
@@ -227,7 +227,7 @@ class BroadbandOptions(DesignOptions):
     mu_bar : normalised step of the default rule (eq. 7.21: mu_bar < 2).
     leakage : weight leakage per sample.
     comfort_weighting : None (minimise the raw error) or an ISO 2631-1 weighting name of
-        :mod:`sysid.comfort` ("Wk" vertical, "We" rotational, "Wd" horizontal, ...): minimise
+        :mod:`sysid.iso2631` ("Wk" vertical, "We" rotational, "Wd" horizontal, ...): minimise
         the weighted error (the filter on the error and on the filtered reference).
     """
 

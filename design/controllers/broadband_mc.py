@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from design.controllers import broadband, multichannel
+from design.controllers import broadband, mimo_rules
 from design.controllers.common import (
     P_NCMD,
     P_NERR,
@@ -148,7 +148,7 @@ def build(coefficients: dict, fs_hz: float, limits: dict, where: str):
     """Return (params, state, weights (lo, hi)) for a ``fxlms-broadband-mc`` controller."""
     lw = _count(coefficients.get("filter_taps"), f"{where}.filter_taps")
     n_ref = _count(coefficients.get("reference_count"), f"{where}.reference_count")
-    taps = multichannel.declared_taps(coefficients, where)
+    taps = mimo_rules.declared_taps(coefficients, where)
     normalised, mu, leak, lam, floor = broadband.step_settings(coefficients, where)
     n_err, n_cmd, ls = taps.shape
     params = np.array(header_params(CODE, fs_hz, limits)
@@ -186,7 +186,7 @@ class BroadbandMcOptions(DesignOptions):
 
 def design(secondary, primary, options: BroadbandMcOptions) -> tuple[dict, dict]:
     """Return (coefficients, notes) of a ``fxlms-broadband-mc`` on ``secondary``'s taps."""
-    taps = multichannel.check_taps(getattr(secondary, "taps", None), "secondary")
+    taps = mimo_rules.check_taps(getattr(secondary, "taps", None), "secondary")
     n_ref = options.reference_count
     if n_ref is None:
         n_ref = int(np.shape(primary.taps)[1]) if primary is not None else 1

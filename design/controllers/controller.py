@@ -22,7 +22,7 @@ from design.controllers.common import (
     check_limits,
     finite_number,
 )
-from design.controllers.kernel import BUILTIN_CODES, controller_kernel
+from design.controllers.controller_dispatch import BUILTIN_CODES, controller_kernel
 from design.controllers.registry import controller_kind, make_options
 from seatbase.errors import InputError
 

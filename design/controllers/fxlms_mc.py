@@ -1,7 +1,7 @@
 """The ``fxlms-mc`` kind: multichannel narrow-band FXLMS on an off-line S_hat (n_err, n_cmd, L).
 
 Kernel and flat layouts: :mod:`design.controllers.fxlms_mc_kernel`; step rules, conditioning,
-stability check and the least-squares optimum: :mod:`design.controllers.multichannel`.
+stability check and the least-squares optimum: :mod:`design.controllers.mimo_rules`.
 Coefficients (CONTROLLER.json): the narrow-band targets of ``fxlms`` (``mode``,
 ``frequencies_hz`` or ``harmonics``, ``fundamental_hz``, ``leakage``), ``step_rule``
 ("newton", "normalised" or "absolute"), ``step_sizes`` (alpha of the rule, or absolute mu),
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from design.controllers import fxlms, multichannel, rules
+from design.controllers import fxlms, mimo_rules, rules
 from design.controllers import fxlms_mc_kernel as kern
 from design.controllers.common import finite_number, header_params, steps_and_leakage
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
@@ -52,14 +52,14 @@ def validate_mc_narrowband(coefficients: dict, fs_hz: float, where: str) -> dict
                                    f"{where}.regularization", nonneg=True)
     floor = finite_number(coefficients.get("normalization_floor"),
                           f"{where}.normalization_floor", positive=True)
-    taps = multichannel.declared_taps(coefficients, where)
+    taps = mimo_rules.declared_taps(coefficients, where)
     f0 = coefficients.get("fundamental_hz")
     f0 = math.nan if f0 is None else finite_number(f0, f"{where}.fundamental_hz", positive=True)
     targets = _target_frequencies(mode, values, f0)
     if targets is not None:
-        multichannel.check_conditioning(taps, fs_hz, targets, f"{where}.secondary_taps")
+        mimo_rules.check_conditioning(taps, fs_hz, targets, f"{where}.secondary_taps")
         if rule == "absolute":
-            multichannel.check_stability(taps, taps, fs_hz, targets, steps, rule, regularization,
+            mimo_rules.check_stability(taps, taps, fs_hz, targets, steps, rule, regularization,
                                          floor, f"{where}.step_sizes")
     return {"mode": mode, "values": values, "steps": steps, "keep": 1.0 - leak, "rule": rule,
             "regularization": regularization, "floor": floor, "taps": taps, "f0": f0}
@@ -132,7 +132,7 @@ def design_mc_narrowband(secondary, options) -> tuple[dict, dict]:
     S_hat^H S_hat, lambda_eff and the bound of the step rule, and the mode time constants (s).
     """
     fs = float(secondary.fs_hz)
-    taps = multichannel.check_taps(getattr(secondary, "taps", None), "secondary")
+    taps = mimo_rules.check_taps(getattr(secondary, "taps", None), "secondary")
     if (options.frequencies_hz is None) == (options.harmonics is None):
         raise InputError("frequencies_hz: give either frequencies or harmonics (exactly one)")
     if options.frequencies_hz is not None:
@@ -149,16 +149,16 @@ def design_mc_narrowband(secondary, options) -> tuple[dict, dict]:
     m_count = values.size
     rule, steps, text = _steps(options, targets, m_count, taps, fs)
     grid = np.linspace(0.0, 0.5 * fs, 513)
-    peak_trace = float(np.max(np.sum(np.abs(multichannel.response_matrix(taps, fs, grid)) ** 2,
+    peak_trace = float(np.max(np.sum(np.abs(mimo_rules.response_matrix(taps, fs, grid)) ** 2,
                                      axis=(1, 2))))
     floor = 1e-6 * peak_trace
     regularization = float(finite_number(options.regularization, "regularization", nonneg=True))
     notes: dict = {"step_rule": text}
     if targets is not None:
         notes["design_frequencies_hz"] = targets
-        notes["condition_numbers"] = multichannel.check_conditioning(taps, fs, targets,
+        notes["condition_numbers"] = mimo_rules.check_conditioning(taps, fs, targets,
                                                                      "secondary")
-        report = multichannel.check_stability(taps, taps, fs, targets, steps, rule,
+        report = mimo_rules.check_stability(taps, taps, fs, targets, steps, rule,
                                               regularization, floor, "step_size")
         notes["eig_shat_h_shat"] = [np.sort(e.real) for e in report["eig_shat_h_s"]]
         notes["lambda_eff"] = [np.sort(e.real) for e in report["lambda_eff"]]
@@ -190,7 +190,7 @@ class McNarrowbandOptions(DesignOptions):
     ----------
     frequencies_hz, harmonics, fundamental_hz : the targets, as for ``fxlms``.
     step_rule : "newton" (every mode at the time constant, regularised) or "normalised"
-        (the trace rule); see :mod:`design.controllers.multichannel`.
+        (the trace rule); see :mod:`design.controllers.mimo_rules`.
     step_size : absolute mu (one, or one per tone) instead of a rule; checked against the bound.
     time_constant_s : the rule's convergence time constant tau (s).
     regularization : delta of the newton rule as a fraction of trace(S_hat^H S_hat).
@@ -203,7 +203,7 @@ class McNarrowbandOptions(DesignOptions):
     step_rule: str = "newton"
     step_size: float | tuple[float, ...] | None = None
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S
-    regularization: float = multichannel.DEFAULT_REGULARIZATION
+    regularization: float = mimo_rules.DEFAULT_REGULARIZATION
     leakage: float = 1e-6
 
 

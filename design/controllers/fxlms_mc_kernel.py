@@ -9,7 +9,7 @@ ALL the errors (error convention e = d + S u):
 
     w_mjs <- (1 - gamma_m) w_mjs - mu_m sum_i e_i x'_ij0,   w_mjc likewise with x'_ij1,
 
-i.e. in complex form V <- V - (mu / 2) F^H E (:mod:`design.controllers.multichannel`). F = S_hat
+i.e. in complex form V <- V - (mu / 2) F^H E (:mod:`design.controllers.mimo_rules`). F = S_hat
 for the "normalised" and "absolute" rules and F = S_hat (S_hat^H S_hat + delta I)^-1 for
 "newton" (a complex Gauss-Jordan solve, no pivoting: the matrix is Hermitian positive definite).
 F and the step are recomputed only when a tone's frequency or S_hat changes (on-line version).

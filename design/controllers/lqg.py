@@ -386,7 +386,7 @@ class LqgOptionFields(DesignOptions):
     effort_weight : rho > 0, the weight of command power in the LQR's r (the kind's rule).
     reference_rms : base r.m.s. (m/s^2, per base channel) of the broadband disturbance model.
     comfort_weighting : None (cost on the raw error) or an ISO 2631-1 weighting name of
-        :mod:`sysid.comfort` ("Wk", "We", "Wd", ...): cost on the weighted error(s).
+        :mod:`sysid.iso2631` ("Wk", "We", "Wd", ...): cost on the weighted error(s).
     """
 
     frequencies_hz: tuple[float, ...] | None = None

@@ -52,7 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from design.controllers import lqg, multichannel, rules
+from design.controllers import lqg, mimo_rules, rules
 from design.controllers import lqg_mc_model as model
 from design.controllers.common import (
     P_NCMD,
@@ -166,7 +166,7 @@ def _check_model(coefficients: dict, mats: dict, fs_hz: float, where: str) -> fl
     if coefficients.get("disturbance_model") == "tones":
         f = rules.check_frequencies(coefficients.get("frequencies_hz"), fs_hz,
                                     f"{where}.frequencies_hz")
-        multichannel.check_response_conditioning(model.model_response(a_s, b_s, c_s, fs_hz, f),
+        mimo_rules.check_response_conditioning(model.model_response(a_s, b_s, c_s, fs_hz, f),
                                                  f, f"{where}.A")
     elif coefficients.get("disturbance_model") != "broadband":
         raise InputError(f"{where}.disturbance_model: must be 'tones' or 'broadband', got "
@@ -193,9 +193,9 @@ def _disturbance(taps, primary, f, fs, time_constant_s, reference_rms, weighting
     """(A_d, A_d for the LQR, C_d, Q_d, R_v, the LQR's gain^2 rule value, mode)."""
     n_err = taps.shape[0]
     if f is not None:
-        multichannel.check_conditioning(taps, fs, f, "secondary")
+        mimo_rules.check_conditioning(taps, fs, f, "secondary")
         sigma_min = np.array([np.linalg.svd(s, compute_uv=False)[-1]
-                              for s in multichannel.response_matrix(taps, fs, f)])
+                              for s in mimo_rules.response_matrix(taps, fs, f)])
         a_d = scipy.linalg.block_diag(*[oscillators(f, fs)] * n_err)
         a_d_lqr = scipy.linalg.block_diag(*[oscillators(f, fs, LQR_DAMPING)] * n_err)
         c_d = np.kron(np.eye(n_err), np.tile([1.0, 0.0], f.size))
@@ -204,7 +204,7 @@ def _disturbance(taps, primary, f, fs, time_constant_s, reference_rms, weighting
         return a_d, a_d_lqr, c_d, q_d, np.eye(n_err), gain2, "tones"
     if primary is None:
         raise InputError("primary: a broadband lqg-mc (no frequencies) needs the primary path")
-    p_taps = multichannel.check_taps(getattr(primary, "taps", None), "primary")
+    p_taps = mimo_rules.check_taps(getattr(primary, "taps", None), "primary")
     if p_taps.shape[0] != n_err:
         raise InputError(f"primary: has {p_taps.shape[0]} errors, the secondary path has "
                          f"{n_err}")
@@ -212,7 +212,7 @@ def _disturbance(taps, primary, f, fs, time_constant_s, reference_rms, weighting
     q_d = b_d @ b_d.T * reference_rms**2
     r_v = 0.01 * reference_rms**2 * float(np.sum(p_taps**2)) / n_err * np.eye(n_err)
     sigma_min = np.array([np.linalg.svd(s, compute_uv=False)[-1]
-                          for s in multichannel.response_matrix(taps, fs, BAND_HZ)])
+                          for s in mimo_rules.response_matrix(taps, fs, BAND_HZ)])
     gain2 = float(np.mean((sigma_min * gain_at(weighting, fs, BAND_HZ)) ** 2))
     return a_d, a_d, c_d, q_d, r_v, gain2, "broadband"
 
@@ -244,7 +244,7 @@ def design_lqg_mc(secondary, primary=None, frequencies_hz=None, *,
     n_cmd, L)); rules in the module docstring. InputError (one line) if S_hat is singular at a
     target, the channel counts disagree or the designed loop is unstable."""
     fs = float(secondary.fs_hz)
-    taps = multichannel.check_taps(getattr(secondary, "taps", None), "secondary")
+    taps = mimo_rules.check_taps(getattr(secondary, "taps", None), "secondary")
     n_err, n_cmd, _ = taps.shape
     rho = finite_number(effort_weight, "effort_weight", positive=True)
     tau = finite_number(time_constant_s, "time_constant_s", positive=True)
@@ -290,7 +290,7 @@ def design_lqg_mc(secondary, primary=None, frequencies_hz=None, *,
                      f"{rho:g}; q = (1/(tau fs))^2, tau = {tau:g} s; order: 99.99 % of the "
                      "block-Hankel energy, <= 16 per command"}
     if f is not None:
-        notes["condition_numbers"] = multichannel.check_conditioning(taps, fs, f, "secondary")
+        notes["condition_numbers"] = mimo_rules.check_conditioning(taps, fs, f, "secondary")
     return coefficients, notes
 
 

@@ -54,11 +54,6 @@ DEFAULT_FBLMS_STEP = 0.003
 FBLMS_HEADER = 4  # sysid.adaptive: [0] pos, [1] blocks, [2] diverged, [3] last e'; then weights
 
 
-def extra_params_offset(m_count: int, n_taps: int) -> int:
-    """Index X of the on-line block in ``params``."""
-    return fxlms.taps_offset(m_count) + n_taps
-
-
 @cached_kernel()
 def online_kernel(state, params, error, reference, frequency_hz):
     """FXLMS with on-line FBLMS modelling (contract signature); returns the limited command."""

@@ -107,14 +107,6 @@ def controller_kind(name: str, where: str = "controller") -> ControllerKind:
     return CONTROLLER_KINDS[name]
 
 
-def kind_by_code(code: int) -> ControllerKind:
-    """The registered kind whose kernel code is ``code``."""
-    for kind in CONTROLLER_KINDS.values():
-        if kind.code == code:
-            return kind
-    raise InputError(f"controller: no registered kind has code {code}")
-
-
 def make_options(kind: ControllerKind, values: dict | None = None, where: str = "options",
                  **more) -> Any:
     """Build ``kind``'s options dataclass from a mapping (e.g. CONTROLLER.json's

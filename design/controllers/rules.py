@@ -32,7 +32,7 @@ that anchor step). The rule is the geometric mean of tau_k over every on-line ca
 of the rig (section 8.2 both paths, Table 8.1 on-line, Tables 8.2 and 8.3: 23 steps), each on
 the path it was used on, one time constant for every tone (the thesis retuned its steps per
 tone and per switch; a fixed rule does not). It needs |S_p| of the rig: on the validated twin
-the value is derived from its identified paths (:func:`design.plants.validation.
+the value is derived from its identified paths (:func:`design.plants.twin_validation.
 derive_online_time_constant_s`) and shipped in ``rig_twin.toml``.
 
 The thesis's own step sizes (Tables 7.1, 8.1-8.3 and section 8.2) are available by name; they

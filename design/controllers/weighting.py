@@ -1,7 +1,7 @@
 """Comfort weighting inside a controller: an ISO 2631-1 weighting as a run-time IIR filter.
 
 A controller with a ``comfort_weighting`` carries the digital weighting of
-:mod:`sysid.comfort` (``name``, e.g. "Wk"; ``sos``, its second-order sections at the
+:mod:`sysid.iso2631` (``name``, e.g. "Wk"; ``sos``, its second-order sections at the
 controller's rate, scipy layout [b0, b1, b2, 1, a1, a2]) in its coefficients, so that
 CONTROLLER.json records which weighting the design minimises and the C runtime can run it.
 
@@ -28,7 +28,7 @@ from design.controllers import rules
 from design.controllers.common import finite_array
 from seatbase.errors import InputError
 from seatbase.kernel_cache import cached_kernel
-from sysid import comfort
+from sysid import iso2631
 
 SECTION_PARAMS = 5
 SECTION_STATE = 2
@@ -38,8 +38,8 @@ def weighting_coefficients(name: str | None, fs_hz: float) -> dict | None:
     """The ``comfort_weighting`` block of a design at ``fs_hz`` (None: no weighting)."""
     if name is None:
         return None
-    comfort.check_name(name)
-    return {"name": name, "sos": comfort.sos(name, fs_hz)}
+    iso2631.check_name(name)
+    return {"name": name, "sos": iso2631.sos(name, fs_hz)}
 
 
 def check_weighting(value, where: str) -> np.ndarray:
@@ -49,7 +49,7 @@ def check_weighting(value, where: str) -> np.ndarray:
         return np.zeros((0, 6))
     if not isinstance(value, dict) or set(value) != {"name", "sos"}:
         raise InputError(f"{where}: expected null or a table with name and sos")
-    comfort.check_name(value["name"])
+    iso2631.check_name(value["name"])
     sos = finite_array(value["sos"], f"{where}.sos", ndim=2)
     if sos.shape[1] != 6:
         raise InputError(f"{where}.sos: expected rows of 6 (b0 b1 b2 a0 a1 a2), got {sos.shape}")
@@ -75,7 +75,7 @@ def gain_at(value: dict | None, fs_hz: float, frequency_hz) -> np.ndarray:
     f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     if value is None:
         return np.ones(f.size)
-    return np.abs(comfort.digital_response(value["name"], fs_hz, f))
+    return np.abs(iso2631.digital_response(value["name"], fs_hz, f))
 
 
 @cached_kernel()
@@ -122,7 +122,7 @@ def tone_steps(name: str | None, steps: np.ndarray, normalised: bool, frequencie
     if frequencies_hz is None:
         raise InputError("comfort_weighting: needs the design frequencies (frequencies_hz, "
                          "or harmonics with fundamental_hz)")
-    weights = comfort.weighting_gain(name, frequencies_hz)
+    weights = iso2631.weighting_gain(name, frequencies_hz)
     steps = steps * weights**2
     if not normalised:
         steps = rules.check_narrowband_steps(steps, taps, fs_hz, frequencies_hz, "step_size")

@@ -7,14 +7,14 @@ flat float64 ``pstate`` (mutated in place), all constants in ``pparams``. A plan
 registered once (:func:`register_plant`) with its name, its builder and its kernel's dispatch
 code; everything else (the command line, the benchmark, the scenarios) learns of it from
 :data:`PLANT_KINDS`. Built-in kernels are dispatched by code inside the compiled loops of
-:mod:`design.plants.kernel` (cached on disk); a kind registered with ``code=0`` (a kernel
+:mod:`design.plants.plant_dispatch` (cached on disk); a kind registered with ``code=0`` (a kernel
 defined elsewhere, e.g. in a user's script) runs through the generic loop that takes the kernel
 as an argument, which numba cannot cache: it is compiled once per process.
 
 A multichannel (MC) plant (more than one command or base channel: :attr:`Plant.command_names`,
 :attr:`Plant.base_names`) has the kernel ``kernel(pstate, pparams, base (n_base,),
 commands (n_cmd,), outputs_out)`` with the same one-sample contract; it registers with
-``code=0`` and runs through :func:`design.plants.kernel.open_loop_multichannel`.
+``code=0`` and runs through :func:`design.plants.plant_dispatch.open_loop_multichannel`.
 """
 
 from __future__ import annotations
@@ -82,7 +82,7 @@ class Plant:
         this plant (command unit^2; None: the controller's own default).
     online_time_constant_s : the cancellation's time constant (s) an on-line FXLMS uses with
         that noise on this plant (the rig's on-line rule; None: the controller's own default).
-    table : parameters of the shaker table's motion (:mod:`design.plants.table`); None: the
+    table : parameters of the shaker table's motion (:mod:`design.plants.shaker_table`); None: the
         table does what it is asked.
     true_secondary_taps : the FIR (command -> error sensor) the plant really realises, when
         known (taps[k] multiplies the command k samples before the output).
@@ -155,7 +155,7 @@ class Plant:
         one channel only when the plant has one channel of that kind). Row k holds the sensors
         sampled at k (row 0: the plant at rest, before any input).
         """
-        from design.plants.kernel import open_loop, open_loop_multichannel
+        from design.plants.plant_dispatch import open_loop, open_loop_multichannel
 
         base = np.ascontiguousarray(base_accel_m_s2, dtype=float)
         cmd = np.ascontiguousarray(command, dtype=float)

@@ -60,7 +60,7 @@ from design.plants.rig_twin_kernel import (
     RP_NSUB,
     RP_TAUACT,
 )
-from design.plants.table import table_parameters
+from design.plants.shaker_table import table_parameters
 from seatbase.errors import InputError
 
 BOUNCE_PITCH_TOML = Path(__file__).with_name("bounce_pitch.toml")

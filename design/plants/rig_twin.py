@@ -60,7 +60,7 @@ from design.plants.rig_twin_kernel import (
     rig_state_size,
     rig_twin_kernel,
 )
-from design.plants.table import table_parameters
+from design.plants.shaker_table import table_parameters
 from design.power import drive_power
 from fitting.models import MechanicalSystem
 from seatbase.errors import InputError

@@ -23,7 +23,7 @@ command through the D/A (range, 16-bit step) and the drive's gain (N per V) with
 noise (:func:`_drive_input`), and in the non-linear force on the pan the guide friction (a
 second Dahl element) and the backlash dead zone of the actuator force. The table's actual
 motion (wander, distortion, floor) is not computed here: the base acceleration this kernel
-receives is already the table's actual one (:mod:`design.plants.table`), the same signal the
+receives is already the table's actual one (:mod:`design.plants.shaker_table`), the same signal the
 reference accelerometer on the table measures. With ``RP_REAL`` = 0 none of it runs and no
 extra random number is drawn: the ideal twin is bit for bit the twin of before.
 """

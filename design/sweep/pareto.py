@@ -33,7 +33,7 @@ CONTROL_POWER = "control_power_w"
 WEIGHT = "effort_weight"
 #: The comfort-weighted attenuation at the error sensor (dB): the record's ``comfort.gain_db``,
 #: 20 log10 of the weighted r.m.s. before over after (the sensor's ISO 2631-1 weighting, Wk at
-#: the seat pan; :func:`sysid.comfort.sensor_weighting`), every sweep row's column.
+#: the seat pan; :func:`sysid.iso2631.sensor_weighting`), every sweep row's column.
 WEIGHTED = "comfort.gain_db"
 #: Attenuation metrics a front is drawn for (dB, larger is better): raw and weighted.
 PARETO_METRICS = (HEADLINE, WEIGHTED)

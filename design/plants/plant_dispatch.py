@@ -1,9 +1,9 @@
 """The compiled open loop of every plant: one loop, dispatching on the plant's code.
 
 ``plant_step(code, pstate, pparams, base, command, outputs_out)`` calls the built-in kernel of
-``code`` (the way :func:`design.controllers.kernel.controller_kernel` dispatches on a controller
-code), so that the loops that call it are ordinary cached numba functions. A plant registered
-with ``code = 0`` (its kernel defined outside this package) runs through
+``code`` (the way :func:`design.controllers.controller_dispatch.controller_kernel` dispatches
+on a controller code), so that the loops that call it are ordinary cached numba functions. A
+plant registered with ``code = 0`` (its kernel defined outside this package) runs through
 :func:`_open_loop_generic`, which takes the kernel as an argument: numba cannot cache such a
 function, so it is compiled once in every process.
 
