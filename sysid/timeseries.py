@@ -8,7 +8,9 @@ File format (read and written here)::
     0.001,...
 
 - The first line MAY be a ``# units:`` comment giving ``name=unit`` pairs separated by commas;
-  channels without a unit there get ``""``. No other comment lines are allowed.
+  channels without a unit there get ``""``. No other comment lines are allowed. The line may
+  end with ``; design: {...}``, a JSON object describing the excitation the record was made
+  with (``sysid.multisine.multisine_realisations``); ``read_design`` returns it.
 - ``time_s`` (seconds) is required exactly once; every other column is a channel of floats.
 - Sampling must be uniform: every time step within 0.1 % of the median step; the sampling rate
   is 1 / (median step).
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +32,7 @@ from seatbase.errors import InputError
 from seatbase.files import atomic_write_text, read_text
 
 UNIFORM_TOLERANCE = 1e-3
+DESIGN_MARK = "; design:"
 
 
 @dataclass(frozen=True)
@@ -55,6 +59,7 @@ class Recording:
 
 def _parse_units(line: str, path: str) -> dict[str, str]:
     units = {}
+    line = line.split(DESIGN_MARK, 1)[0]
     body = line.split(":", 1)[1] if ":" in line else ""
     for item in body.split(","):
         item = item.strip()
@@ -134,17 +139,38 @@ def read_recording(path: str | os.PathLike) -> Recording:
     return Recording(time_s, fs_hz, columns, unit_map, name)
 
 
+def read_design(path: str | os.PathLike) -> dict | None:
+    """The ``design`` object of a recording CSV's header line, or None when it has none;
+    InputError naming the file when it is not a JSON object."""
+    name = str(path)
+    if not name.lower().endswith(".csv"):
+        return None
+    first = read_text(path).split("\n", 1)[0]
+    if not first.lstrip().startswith("#") or DESIGN_MARK not in first:
+        return None
+    try:
+        design = json.loads(first.split(DESIGN_MARK, 1)[1])
+    except ValueError:
+        raise InputError(f"{name}: the header's design is not valid JSON") from None
+    if not isinstance(design, dict):
+        raise InputError(f"{name}: the header's design must be a JSON object")
+    return design
+
+
 def write_recording(
     path: str | os.PathLike,
     fs_hz: float,
     channels: dict[str, np.ndarray],
     units: dict[str, str] | None = None,
     digits: int = 6,
+    design: dict | None = None,
 ) -> Path:
     """Write channels sampled at ``fs_hz`` as a recording CSV (atomic), ``digits`` significant.
 
     ``time_s`` = n / fs_hz is added as the first column; ``units`` goes to the ``# units:``
-    header. Raises InputError for unequal lengths, non-finite values or bad names.
+    header, and ``design`` (a JSON-serialisable dict, e.g. the settings of
+    ``sysid.multisine.multisine_realisations``) after it on the same line. Raises InputError
+    for unequal lengths, non-finite values or bad names.
     """
     if not (np.isfinite(fs_hz) and fs_hz > 0):
         raise InputError(f"sampling rate must be positive, got {fs_hz}")
@@ -163,7 +189,9 @@ def write_recording(
     time_s = np.arange(length) / fs_hz
     buffer = io.StringIO()
     unit_map = {"time_s": "s", **(units or {})}
-    buffer.write("# units: " + ", ".join(f"{k}={v}" for k, v in unit_map.items()) + "\n")
+    tail = f"{DESIGN_MARK} {json.dumps(design)}" if design else ""
+    buffer.write("# units: " + ", ".join(f"{k}={v}" for k, v in unit_map.items()) + tail
+                 + "\n")
     buffer.write(",".join(["time_s", *names]) + "\n")
     table = np.column_stack([time_s, *arrays])
     fmt = ["%.10g"] + [f"%.{digits}g"] * len(names)
