@@ -56,9 +56,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                          " multisine); line spacing 1/period")
     ex.add_argument("--periods", type=int, default=8,
                     help="multisine: number of periods, the first a transient (default 8)")
-    ex.add_argument("--grid", choices=["full", "odd"], default="full",
-                    help="multisine: excite every line in the band or only the odd ones"
-                         " (default full)")
+    ex.add_argument("--grid", choices=["full", "odd", "odd-odd"], default=None,
+                    help="multisine: excite every line in the band, the odd ones, or every"
+                         " second odd one (default full; odd-odd with --realisations)")
+    ex.add_argument("--realisations", type=int, default=None,
+                    help="multisine: M >= 2 random-phase realisations one after another, each"
+                         " --periods long (>= 3), the design in the CSV's header line for the"
+                         " best linear approximation of spectra (default: one, no design)")
     ex.add_argument("--duration-s", type=float, default=None,
                     help="s: per step (A, B; default 40) or total (C 120, white 60)")
     ex.add_argument("--rms", type=float, default=1.0,
@@ -175,14 +179,19 @@ def _excite(args: argparse.Namespace) -> int:
 
         if args.band is None or args.period_s is None:
             raise InputError("--type multisine needs --band F1,F2 and --period-s")
+        if args.realisations is not None:
+            return _excite_realisations(args)
         sig = multisine(_band(args.band), args.period_s, args.periods, args.fs_hz, args.rms,
-                        args.grid, args.seed, args.channel, canonical_unit(args.unit, "--unit"))
+                        args.grid or "full", args.seed, args.channel,
+                        canonical_unit(args.unit, "--unit"))
         write_recording(args.out, sig.fs_hz, sig.channels, sig.units, digits=12)
         st = sig.settings
         print(f"excitation multisine: {st['periods']} periods of {st['period_s']:g} s,"
               f" {st['lines']} lines in {st['band_hz'][0]:g}-{st['band_hz'][1]:g} Hz"
               f" ({st['grid']} grid), crest factor {st['crest_factor']:.2f} -> {args.out}")
         return 0
+    if args.realisations is not None:
+        raise InputError("--realisations: only for --kind multisine")
     if args.type in ("A", "C") and args.amplitude_mm is None:
         raise InputError(f"--type {args.type} needs --amplitude-mm")
     if args.type == "A":
@@ -212,6 +221,25 @@ def _excite(args: argparse.Namespace) -> int:
     return 0
 
 
+def _excite_realisations(args: argparse.Namespace) -> int:
+    from seatbase.units import canonical_unit
+    from sysid.multisine import multisine_realisations
+    from sysid.timeseries import write_recording
+
+    sig = multisine_realisations(_band(args.band), args.period_s, args.periods,
+                                 args.realisations, args.fs_hz, args.rms,
+                                 args.grid or "odd-odd", args.seed, args.channel,
+                                 canonical_unit(args.unit, "--unit"))
+    write_recording(args.out, sig.fs_hz, sig.channels, sig.units, digits=12,
+                    design=sig.settings)
+    st = sig.settings
+    print(f"excitation multisine: {st['realisations']} realisations x {st['periods']} periods"
+          f" of {st['period_s']:g} s, {st['lines']} lines in {st['band_hz'][0]:g}-"
+          f"{st['band_hz'][1]:g} Hz ({st['grid']} grid), crest factor <="
+          f" {max(st['crest_factor']):.2f}, design in the header -> {args.out}")
+    return 0
+
+
 def _outputs(text: str) -> list[str]:
     names = [n.strip() for n in text.split(",") if n.strip()]
     if not names:
@@ -221,6 +249,8 @@ def _outputs(text: str) -> list[str]:
 
 def _spectra(args: argparse.Namespace) -> int:
     from seatbase.units import ratio_unit
+    from sysid import bla as bla_module
+    from sysid.bla_plots import bla_plot_png
     from sysid.frf import measured_frf
     from sysid.lab_files import read_measurement, write_frf_uff58
     from sysid.path_validation import frf_plot_png
@@ -235,8 +265,10 @@ def _spectra(args: argparse.Namespace) -> int:
     rec = read_measurement(args.data)
     x = rec.channel(args.input)
     ys = np.array([rec.channel(o) for o in outputs])
-    frf = measured_frf(x, ys, rec.fs_hz, _band(args.band), args.period_s, args.segment_s,
-                       str(args.data))
+    bla = bla_module.record_bla(args.data, x, ys, rec.fs_hz, {
+        f"--{k.replace('_', '-')}": getattr(args, k) for k in ("band", "period_s", "segment_s")})
+    frf = (measured_frf(x, ys, rec.fs_hz, _band(args.band), args.period_s, args.segment_s,
+                        str(args.data)) if bla is None else bla_module.measured(bla))
     units = {o: ratio_unit(rec.units.get(o, ""), rec.units.get(args.input, "")) for o in outputs}
     payload = {
         "data": {"path": str(args.data), "sha256": sha256_of_file(args.data)},
@@ -251,6 +283,11 @@ def _spectra(args: argparse.Namespace) -> int:
                        "std": frf.std[i]} for i, o in enumerate(outputs)}},
         "settings": frf.settings,
     }
+    if bla is not None:
+        fields = bla_module.frf_json_fields(bla, outputs)
+        for o in outputs:
+            payload["frf"][o].update(fields["frf"][o])
+        payload["bla"] = fields["bla"]
     if frf.estimator == "welch":
         est = frf_estimates(x, ys[0], rec.fs_hz, args.segment_s)
         payload.update({
@@ -274,17 +311,24 @@ def _spectra(args: argparse.Namespace) -> int:
         }
         if amp is not None and np.unique(amp).size > 1:
             payload["amplitude_dependence"] = amplitude_dependence(st)
-    png = (frf_plot_png(frf.frequency_hz, frf.h, frf.std, None, outputs, frf.band_hz,
-                        f"{args.input} -> {', '.join(outputs)} ({frf.estimator})")
-           if args.plot else None)
+    title = f"{args.input} -> {', '.join(outputs)} ({frf.estimator})"
+    png = None
+    if args.plot:
+        png = (frf_plot_png(frf.frequency_hz, frf.h, frf.std, None, outputs, frf.band_hz, title)
+               if bla is None else bla_plot_png(bla, outputs, title))
     atomic_write_json(args.out, payload)
     if args.uff:
         write_frf_uff58(args.uff, frf.frequency_hz, frf.h, args.input, outputs, units)
     if png is not None:
         atomic_write_bytes(args.plot, png)
-    how = (f"{len(frf.settings['periods_used'])} periods of {frf.settings['period_s']:g} s"
-           f" averaged, {frf.settings['transient_periods']} transient dropped"
-           if frf.estimator == "periodic" else f"Welch, {frf.settings['averages']} averages")
+    if bla is not None:
+        how = (f"BLA of {bla.design.realisations} x {bla.periods_used} periods; nonlinear"
+               f" distortion detected: {payload['bla']['distortion'][outputs[0]]['detected']}")
+    elif frf.estimator == "periodic":
+        how = (f"{len(frf.settings['periods_used'])} periods of {frf.settings['period_s']:g} s"
+               f" averaged, {frf.settings['transient_periods']} transient dropped")
+    else:
+        how = f"Welch, {frf.settings['averages']} averages"
     print(f"spectra {args.input} -> {', '.join(outputs)}: band {frf.band_hz[0]:.4g}-"
           f"{frf.band_hz[1]:.4g} Hz ({frf.band_source}), {frf.frequency_hz.size} lines, {how}"
           f" -> {args.out}")
@@ -292,6 +336,7 @@ def _spectra(args: argparse.Namespace) -> int:
 
 
 def _identify(args: argparse.Namespace) -> int:
+    from sysid.bla import path_distortion
     from sysid.identify import identify_path
     from sysid.lab_files import is_frf_file, read_frf_uff58, read_measurement
     from sysid.path_plots import path_bode_png
@@ -329,6 +374,7 @@ def _identify(args: argparse.Namespace) -> int:
         model = identify_path(rec, args.input, outputs, args.method, args.taps, args.modes,
                               args.step, band_hz=band, period_s=args.period_s,
                               segment_s=args.segment_s, validation=other)
+        model = path_distortion(model, args.data, rec)
     pngs = {}
     if args.plot:
         pngs[args.plot] = (_modal_plot(model, args) if model.model_form == "pole-residue"

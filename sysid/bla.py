@@ -26,13 +26,16 @@ odd-odd grid (odd nonlinearities).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import stats
 
 from seatbase.errors import InputError
+from sysid.frf import MeasuredFrf
 from sysid.multisine import GRIDS, grid_lines
+from sysid.paths import PathModel
+from sysid.timeseries import read_design
 
 LEVEL = 0.99
 FALSE_ALARM = 1e-3
@@ -292,3 +295,72 @@ def distortion_summary(result: BlaResult, output: int) -> dict:
     summary["detected"] = bool(summary["variance_test"]["detected"]
                                or any(d["detected"] for d in summary["detection"].values()))
     return summary
+
+
+def measured(result: BlaResult) -> MeasuredFrf:
+    """The BLA as a ``sysid.frf.MeasuredFrf`` (estimator ``"bla"``, variance the total one),
+    for the writers and plots of measured FRFs."""
+    d = result.design
+    settings = {"period_s": d.period_s, "periods": d.periods, "realisations": d.realisations,
+                "periods_used": result.periods_used, "grid": d.grid, "seed": d.seed,
+                "lines": int(result.frequency_hz.size)}
+    return MeasuredFrf(result.frequency_hz, result.bla, result.total_variance, d.band_hz,
+                       "design", "bla", settings)
+
+
+def frf_json_fields(result: BlaResult, outputs: list[str]) -> dict:
+    """FRF.json ``frf.<output>`` fields of the BLA (``bla_mag``, ``bla_phase_deg``,
+    ``noise_std``, ``nonlinear_std``; output unit per input unit) and the ``bla`` block:
+    the design, per output its ``distortion_summary`` and its detection lines (frequency, Hz;
+    output power and its noise level, output unit^2 on the DFT scale)."""
+    fields = {o: {"bla_mag": np.abs(result.bla[i]),
+                  "bla_phase_deg": np.degrees(np.angle(result.bla[i])),
+                  "noise_std": np.sqrt(result.noise_variance[i]),
+                  "nonlinear_std": np.sqrt(result.nonlinear_variance[i])}
+              for i, o in enumerate(outputs)}
+    detection = {lines.kind: {"frequency_hz": lines.frequency_hz,
+                              **{o: {"power": lines.power[i], "noise": lines.noise[i]}
+                                 for i, o in enumerate(outputs)}}
+                 for lines in result.detection}
+    d = result.design
+    block = {"design": {"band_hz": list(d.band_hz), "grid": d.grid, "period_s": d.period_s,
+                        "periods": d.periods, "realisations": d.realisations, "seed": d.seed,
+                        "fs_hz": d.fs_hz, "channel": d.channel},
+             "periods_used": result.periods_used,
+             "distortion": {o: distortion_summary(result, i) for i, o in enumerate(outputs)},
+             "detection_lines": detection}
+    return {"frf": fields, "bla": block}
+
+
+def record_bla(path, u, y, fs_hz: float, options: dict | None = None) -> BlaResult | None:
+    """The BLA of a recording whose CSV header holds a multisine design
+    (``sysid.timeseries.read_design``), or None when it holds none.
+
+    ``options`` maps option names (e.g. ``--band``) to the values a user gave; any that is
+    not None is an InputError, the design giving band and period.
+    """
+    header = read_design(path)
+    if header is None:
+        return None
+    for name, value in (options or {}).items():
+        if value is not None:
+            raise InputError(f"{name}: {path} holds its multisine design in the header line,"
+                             " which gives band and period")
+    return best_linear_approximation(u, y, fs_hz, design_from_header(header, str(path)),
+                                     str(path))
+
+
+def path_distortion(model: PathModel, path, recording) -> PathModel:
+    """``model`` with its ``nonlinear_distortion`` (``sysid.paths``) when the recording at
+    ``path`` holds a multisine design in its header, else unchanged."""
+    outputs = list(model.outputs or (model.output,))
+    result = record_bla(path, recording.channel(model.input),
+                        np.array([recording.channel(o) for o in outputs]), recording.fs_hz)
+    if result is None:
+        return model
+    summaries = {o: distortion_summary(result, i) for i, o in enumerate(outputs)}
+    record = {**summaries[model.output], "grid": result.design.grid,
+              "realisations": result.design.realisations, "periods_used": result.periods_used}
+    if len(outputs) > 1:
+        record["by_output"] = summaries
+    return replace(model, nonlinear_distortion=record)

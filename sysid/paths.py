@@ -18,6 +18,12 @@ and ``gain`` is each mode's term at s = 0), ``outputs`` (all outputs fitted with
 and in ``modes``: ``frequency_std_hz``, ``damping_std`` (standard uncertainties),
 ``gain_by_output``, ``residue_re_by_output``, ``residue_im_by_output`` (name -> list per mode),
 ``residual_high_by_output`` and ``residual_low_by_output`` (name -> number).
+
+``nonlinear_distortion`` (a record of multisine realisations, ``sysid.bla``): the distortion
+level of the BLA of ``output`` over the design's band (``sysid.bla.distortion_summary``: the
+nonlinear std over |BLA| in dB, median and max, its test against the noise, the detection
+lines), with ``grid``, ``realisations``, ``periods_used`` and, for several outputs,
+``by_output``.
 """
 
 from __future__ import annotations
@@ -58,6 +64,7 @@ class PathModel:
     validation: list = field(default_factory=list)
     taps_by_output: dict = field(default_factory=dict)
     model_form: str = ""
+    nonlinear_distortion: dict = field(default_factory=dict)
 
 
 def validate_path_model(model: PathModel, where: str = "path model") -> None:
@@ -127,7 +134,8 @@ def save_path(
     optional = {"model_form": model.model_form, "outputs": list(model.outputs),
                 "taps_by_output": model.taps_by_output, "units": model.units,
                 "band_hz": list(model.band_hz) if model.band_hz else None,
-                "estimation": model.estimation, "validation": model.validation}
+                "estimation": model.estimation, "validation": model.validation,
+                "nonlinear_distortion": model.nonlinear_distortion}
     payload.update({k: v for k, v in optional.items() if v})
     return atomic_write_json(path, payload)
 
@@ -177,6 +185,7 @@ def load_path(path: str | os.PathLike) -> PathModel:
         validation=payload.get("validation") or [],
         taps_by_output=payload.get("taps_by_output") or {},
         model_form=str(payload.get("model_form", "")),
+        nonlinear_distortion=payload.get("nonlinear_distortion") or {},
     )
     validate_path_model(model, name)
     return model
