@@ -336,7 +336,7 @@ def _spectra(args: argparse.Namespace) -> int:
 
 
 def _identify(args: argparse.Namespace) -> int:
-    from sysid.bla import path_distortion
+    from sysid.bla import path_distortion, record_bla
     from sysid.identify import identify_path
     from sysid.lab_files import is_frf_file, read_frf_uff58, read_measurement
     from sysid.path_plots import path_bode_png
@@ -371,10 +371,12 @@ def _identify(args: argparse.Namespace) -> int:
         rec = read_measurement(args.data, [args.input, *outputs])
         other = (read_measurement(args.validation_data, [args.input, *outputs])
                  if args.validation_data else None)
+        bla = record_bla(args.data, rec.channel(args.input),
+                         np.array([rec.channel(o) for o in outputs]), rec.fs_hz)
         model = identify_path(rec, args.input, outputs, args.method, args.taps, args.modes,
                               args.step, band_hz=band, period_s=args.period_s,
                               segment_s=args.segment_s, validation=other)
-        model = path_distortion(model, args.data, rec)
+        model = path_distortion(model, bla, outputs)
     pngs = {}
     if args.plot:
         pngs[args.plot] = (_modal_plot(model, args) if model.model_form == "pole-residue"

@@ -40,6 +40,7 @@ from sysid.timeseries import read_design
 LEVEL = 0.99
 FALSE_ALARM = 1e-3
 MIN_INPUT_SHARE = 0.5
+MAX_INPUT_CHANGE = 0.25
 FS_TOLERANCE = 1e-6
 DESIGN_KEYS = ("band_hz", "grid", "period_s", "periods", "realisations", "seed", "fs_hz")
 
@@ -212,17 +213,27 @@ def best_linear_approximation(u, y, fs_hz: float, design: BlaDesign,
 
 
 def _check_input(um: np.ndarray, lines: np.ndarray, design: BlaDesign, where: str) -> None:
-    """InputError unless the input's steady periods put at least ``MIN_INPUT_SHARE`` of their
-    power (0 Hz left out) on the design's lines in every realisation."""
+    """InputError unless, in every realisation, the input's steady periods put at least
+    ``MIN_INPUT_SHARE`` of their power (0 Hz left out) on the design's lines and change from
+    period to period by at most ``MAX_INPUT_CHANGE`` of its power there."""
+    tiny = np.finfo(float).tiny
     power = np.sum(np.abs(um[..., 1:]) ** 2, axis=1)
-    share = power[:, lines - 1].sum(axis=1) / np.maximum(power.sum(axis=1),
-                                                         np.finfo(float).tiny)
+    share = power[:, lines - 1].sum(axis=1) / np.maximum(power.sum(axis=1), tiny)
     worst = int(np.argmin(share))
     if share[worst] < MIN_INPUT_SHARE:
         raise InputError(f"{where}: input {design.channel!r} is not the header's multisine:"
                          f" realisation {worst + 1} has {100 * share[worst]:.0f} % of its power"
                          f" on the design's {lines.size} lines ({design.grid} grid,"
                          f" {design.band_hz[0]:g}-{design.band_hz[1]:g} Hz)")
+    on_lines = um[..., lines]
+    change = (np.sum(np.abs(on_lines - on_lines.mean(axis=1, keepdims=True)) ** 2, axis=(1, 2))
+              / np.maximum(np.sum(np.abs(on_lines) ** 2, axis=(1, 2)), tiny))
+    worst = int(np.argmax(change))
+    if change[worst] > MAX_INPUT_CHANGE:
+        raise InputError(f"{where}: input {design.channel!r} is not periodic in realisation"
+                         f" {worst + 1} ({100 * change[worst]:.0f} % of its power changes from"
+                         f" period to period): the header's periods ({design.periods}) and"
+                         f" realisations ({design.realisations}) disagree with the data")
 
 
 def _detection_lines(n: int, lines: np.ndarray, design: BlaDesign):
@@ -350,12 +361,11 @@ def record_bla(path, u, y, fs_hz: float, options: dict | None = None) -> BlaResu
                                      str(path))
 
 
-def path_distortion(model: PathModel, path, recording) -> PathModel:
-    """``model`` with its ``nonlinear_distortion`` (``sysid.paths``) when the recording at
-    ``path`` holds a multisine design in its header, else unchanged."""
-    outputs = list(model.outputs or (model.output,))
-    result = record_bla(path, recording.channel(model.input),
-                        np.array([recording.channel(o) for o in outputs]), recording.fs_hz)
+def path_distortion(model: PathModel, result: BlaResult | None,
+                    outputs: list[str]) -> PathModel:
+    """``model`` with its ``nonlinear_distortion`` (``sysid.paths``) from the BLA ``result``
+    of the record it was identified from (outputs in the order of ``outputs``); unchanged
+    when ``result`` is None (the record holds no multisine design)."""
     if result is None:
         return model
     summaries = {o: distortion_summary(result, i) for i, o in enumerate(outputs)}
