@@ -175,20 +175,24 @@ def _excite(args: argparse.Namespace) -> int:
     common = {"fs_hz": args.fs_hz}
     if args.type == "multisine":
         from seatbase.units import canonical_unit
-        from sysid.multisine import multisine
+        from sysid.multisine import multisine, multisine_realisations
 
         if args.band is None or args.period_s is None:
             raise InputError("--type multisine needs --band F1,F2 and --period-s")
-        if args.realisations is not None:
-            return _excite_realisations(args)
-        sig = multisine(_band(args.band), args.period_s, args.periods, args.fs_hz, args.rms,
-                        args.grid or "full", args.seed, args.channel,
-                        canonical_unit(args.unit, "--unit"))
-        write_recording(args.out, sig.fs_hz, sig.channels, sig.units, digits=12)
+        kw = {"rms": args.rms, "seed": args.seed, "channel": args.channel,
+              "unit": canonical_unit(args.unit, "--unit")}
+        sig = (multisine(_band(args.band), args.period_s, args.periods, args.fs_hz,
+                         grid=args.grid or "full", **kw) if args.realisations is None else
+               multisine_realisations(_band(args.band), args.period_s, args.periods,
+                                      args.realisations, args.fs_hz, grid=args.grid or "odd-odd",
+                                      **kw))
         st = sig.settings
-        print(f"excitation multisine: {st['periods']} periods of {st['period_s']:g} s,"
-              f" {st['lines']} lines in {st['band_hz'][0]:g}-{st['band_hz'][1]:g} Hz"
-              f" ({st['grid']} grid), crest factor {st['crest_factor']:.2f} -> {args.out}")
+        write_recording(args.out, sig.fs_hz, sig.channels, sig.units, digits=12,
+                        design=st if args.realisations else None)
+        print(f"excitation multisine: {st.get('realisations', 1)} realisation(s) x"
+              f" {st['periods']} periods of {st['period_s']:g} s, {st['lines']} lines in"
+              f" {st['band_hz'][0]:g}-{st['band_hz'][1]:g} Hz ({st['grid']} grid), crest factor"
+              f" {np.max(st['crest_factor']):.2f} -> {args.out}")
         return 0
     if args.realisations is not None:
         raise InputError("--realisations: only for --kind multisine")
@@ -218,25 +222,6 @@ def _excite(args: argparse.Namespace) -> int:
     n = next(iter(sig.channels.values())).size
     print(f"excitation {sig.kind}: {n} samples at {sig.fs_hz:g} Hz, peak acceleration {peak}"
           f" -> {args.out}")
-    return 0
-
-
-def _excite_realisations(args: argparse.Namespace) -> int:
-    from seatbase.units import canonical_unit
-    from sysid.multisine import multisine_realisations
-    from sysid.timeseries import write_recording
-
-    sig = multisine_realisations(_band(args.band), args.period_s, args.periods,
-                                 args.realisations, args.fs_hz, args.rms,
-                                 args.grid or "odd-odd", args.seed, args.channel,
-                                 canonical_unit(args.unit, "--unit"))
-    write_recording(args.out, sig.fs_hz, sig.channels, sig.units, digits=12,
-                    design=sig.settings)
-    st = sig.settings
-    print(f"excitation multisine: {st['realisations']} realisations x {st['periods']} periods"
-          f" of {st['period_s']:g} s, {st['lines']} lines in {st['band_hz'][0]:g}-"
-          f"{st['band_hz'][1]:g} Hz ({st['grid']} grid), crest factor <="
-          f" {max(st['crest_factor']):.2f}, design in the header -> {args.out}")
     return 0
 
 
