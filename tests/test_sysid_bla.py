@@ -139,6 +139,25 @@ def test_seat_friction_and_dead_band_detected_above_the_noise():
     assert linear["variance_test"]["exceeding"] <= linear["variance_test"]["limit"]
 
 
+def test_rig_twin_friction_and_backlash_detected():
+    """The validated rig twin (Dahl friction of the damper and the guides, backlash dead zone
+    of the drive, its noise sources) driven by a multisine command at its identification
+    level: the seat pan's nonlinear distortion stands far above the noise, on the excited and
+    on the odd detection lines."""
+    from design.plants import build_plant
+
+    plant = build_plant("rig-twin")
+    sig = multisine_realisations((0.5, 20.0), 4.0, 4, 4, plant.fs_hz,
+                                 rms=plant.identification_command_rms, grid="odd-odd", seed=3)
+    u = sig.channels["u"]
+    pan = plant.simulate(np.zeros_like(u), u, seed=4)[:, plant.sensor_index("seat_pan")]
+    result = best_linear_approximation(u, pan, plant.fs_hz,
+                                       design_from_header(sig.settings, "twin"))
+    summary = distortion_summary(result, 0)
+    assert summary["variance_test"]["detected"] and summary["detection"]["odd"]["detected"]
+    assert summary["nonlinear_to_bla_db"]["median"] > summary["noise_to_bla_db"]["median"] + 20
+
+
 def _excite(tmp_path, *extra):
     out = tmp_path / "excite.csv"
     assert main(["excite", "--kind", "multisine", "--realisations", "4", "--periods", "4",
