@@ -269,35 +269,46 @@ def _db(ratio) -> float | None:
     return 10 * np.log10(ratio) if ratio > 0 else None
 
 
-def distortion_summary(result: BlaResult, output: int) -> dict:
+def distortion_summary(result: BlaResult, output: int,
+                       band_hz: tuple[float, float] | None = None) -> dict:
     """The distortion level of one output over the band, for FRF.json and PATH.json.
 
-    ``nonlinear_to_bla_db`` and ``noise_to_bla_db``: median and max over the excited lines of
-    the std of the BLA from nonlinear distortion (from noise) over |BLA|, dB (None when the
-    median is 0: the nonlinear variance is not above the noise on most lines);
+    ``band_hz`` (Hz) restricts it to the lines of a part of the design's band (default the
+    whole band). ``nonlinear_to_bla_db`` and ``noise_to_bla_db``: median and max over the
+    excited lines of the std of the BLA from nonlinear distortion (from noise) over |BLA|, dB
+    (None when the median is 0: the nonlinear variance is not above the noise on most lines);
     ``variance_test``: ``exceedance_test`` of total / noise variance; ``detection``: per kind
     of detection line its ``exceedance_test``, ``level_db`` (median of output power over its
     noise level, dB) and ``below_excited_db`` (median output power on the excited lines over
     that on the detection lines, dB).
     """
-    g2 = np.abs(result.bla[output]) ** 2
-    nl = result.nonlinear_variance[output] / g2
-    noise = result.noise_variance[output] / g2
+    band = result.design.band_hz if band_hz is None else (float(band_hz[0]), float(band_hz[1]))
+
+    def inside(f):
+        return (f >= band[0]) & (f <= band[1])
+
+    keep = inside(result.frequency_hz)
+    if not np.any(keep):
+        raise InputError(f"band {band[0]:g}-{band[1]:g} Hz holds no excited line of the BLA")
+    g2 = np.abs(result.bla[output, keep]) ** 2
+    nl = result.nonlinear_variance[output, keep] / g2
+    noise = result.noise_variance[output, keep] / g2
+    ratio = result.total_variance[output, keep] / result.noise_variance[output, keep]
     summary = {
-        "band_hz": list(result.design.band_hz),
-        "lines": int(result.frequency_hz.size),
+        "band_hz": list(band),
+        "lines": int(np.count_nonzero(keep)),
         "nonlinear_to_bla_db": {"median": _db(np.median(nl)), "max": _db(np.max(nl))},
         "noise_to_bla_db": {"median": _db(np.median(noise)), "max": _db(np.max(noise))},
-        "variance_test": exceedance_test(
-            result.total_variance[output] / result.noise_variance[output], *result.variance_dof),
+        "variance_test": exceedance_test(ratio, *result.variance_dof),
         "detection": {},
     }
     m, p = result.design.realisations, result.periods_used
-    excited = np.median(result.excited_power[output])
+    excited = np.median(result.excited_power[output, keep])
     for lines in result.detection:
-        if lines.frequency_hz.size == 0:
+        free = inside(lines.frequency_hz)
+        if not np.any(free):
             continue
-        power, level = lines.power[output], lines.noise[output]
+        power, level = lines.power[output, free], lines.noise[output, free]
         summary["detection"][lines.kind] = {
             **exceedance_test(power / level, 2 * m, 2 * m * (p - 1)),
             "level_db": _db(np.median(power / level)),

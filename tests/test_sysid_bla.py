@@ -139,6 +139,26 @@ def test_seat_friction_and_dead_band_detected_above_the_noise():
     assert linear["variance_test"]["exceeding"] <= linear["variance_test"]["limit"]
 
 
+def test_distortion_found_in_the_band_where_it_lies():
+    """Excited over 0.5-100 Hz: the suspension's Coulomb friction distorts most around the
+    3 Hz seat resonance, where it is a large share of the force, and less and less above; a
+    dead band of the drive ahead of the linear seat (a static input nonlinearity) distorts
+    every line alike relative to the BLA. Both stay detected above the noise in each band."""
+    low, high = (2.0, 12.0), (50.0, 100.0)
+    levels = {}
+    for friction_n, dead_band_n in ((15.0, 0.0), (0.0, 5.0)):
+        sig = multisine_realisations((0.5, 100.0), 2.0, 4, 5, FS, rms=100.0, grid="odd-odd",
+                                     seed=2)
+        u = sig.channels["u"]
+        y = _noisy(_seat(u, friction_n, dead_band_n), 0.01, 2)
+        result = best_linear_approximation(u, y, FS, design_from_header(sig.settings, "sim"))
+        bands = [distortion_summary(result, 0, band) for band in (low, high)]
+        assert all(b["variance_test"]["detected"] for b in bands)
+        levels[friction_n > 0] = [b["nonlinear_to_bla_db"]["median"] for b in bands]
+    assert levels[True][0] > levels[True][1] + 10          # friction: the resonance band
+    assert abs(levels[False][0] - levels[False][1]) < 3     # dead band: flat
+
+
 def test_rig_twin_friction_and_backlash_detected():
     """The validated rig twin (Dahl friction of the damper and the guides, backlash dead zone
     of the drive, its noise sources) driven by a multisine command at its identification
