@@ -188,6 +188,9 @@ def best_linear_approximation(u, y, fs_hz: float, design: BlaDesign,
         raise InputError(f"{where}: {u.size} samples, but the header's design needs M x P x N ="
                          f" {design.realisations} x {design.periods} x {n} = {need}")
     lines = grid_lines(n, design.period_s, design.band_hz, design.grid)
+    if lines.size == 0:
+        raise InputError(f"{where}: header design band {design.band_hz[0]:g}-"
+                         f"{design.band_hz[1]:g} Hz holds no line of the {design.grid} grid")
     um, ym = _spectra(u, design, n), _spectra(y, design, n)
     _check_input(um, lines, design, where)
     p = um.shape[-2]
@@ -221,7 +224,7 @@ def _check_input(um: np.ndarray, lines: np.ndarray, design: BlaDesign, where: st
     share = power[:, lines - 1].sum(axis=1) / np.maximum(power.sum(axis=1), tiny)
     worst = int(np.argmin(share))
     if share[worst] < MIN_INPUT_SHARE:
-        raise InputError(f"{where}: input {design.channel!r} is not the header's multisine:"
+        raise InputError(f"{where}: the input is not the header's multisine:"
                          f" realisation {worst + 1} has {100 * share[worst]:.0f} % of its power"
                          f" on the design's {lines.size} lines ({design.grid} grid,"
                          f" {design.band_hz[0]:g}-{design.band_hz[1]:g} Hz)")
@@ -230,7 +233,7 @@ def _check_input(um: np.ndarray, lines: np.ndarray, design: BlaDesign, where: st
               / np.maximum(np.sum(np.abs(on_lines) ** 2, axis=(1, 2)), tiny))
     worst = int(np.argmax(change))
     if change[worst] > MAX_INPUT_CHANGE:
-        raise InputError(f"{where}: input {design.channel!r} is not periodic in realisation"
+        raise InputError(f"{where}: the input is not periodic in realisation"
                          f" {worst + 1} ({100 * change[worst]:.0f} % of its power changes from"
                          f" period to period): the header's periods ({design.periods}) and"
                          f" realisations ({design.realisations}) disagree with the data")
@@ -259,14 +262,14 @@ def exceedance_test(ratio: np.ndarray, dfn: int, dfd: int, level: float = LEVEL)
     limit = int(stats.binom.ppf(1 - FALSE_ALARM, ratio.size, 1 - level))
     return {"lines": int(ratio.size), "exceeding": count,
             "fraction": count / ratio.size if ratio.size else 0.0,
-            "expected_fraction": 1 - level, "threshold": threshold, "limit": limit,
+            "expected_fraction": round(1 - level, 12), "threshold": threshold, "limit": limit,
             "detected": count > limit, "dof": [int(dfn), int(dfd)]}
 
 
 def _db(ratio) -> float | None:
     """10 log10 of a power ratio, None when it is 0 (no measurable level)."""
     ratio = float(ratio)
-    return 10 * np.log10(ratio) if ratio > 0 else None
+    return float(10 * np.log10(ratio)) if ratio > 0 else None
 
 
 def distortion_summary(result: BlaResult, output: int,

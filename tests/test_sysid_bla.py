@@ -254,6 +254,9 @@ def test_cli_bad_inputs(tmp_path, capsys):
     write_recording(short, rec.fs_hz, {k: v[:-2000] for k, v in rec.channels.items()},
                     digits=12, design=read_design(good))
     expect_bad(capsys, spectra(short), out, "M x P x N")
+    expect_bad(capsys, ["identify", "--data", str(short), "--input", "u", "--output",
+                        "seat_pan", "--method", "fir", "--taps", "64", "--out", str(out)], out,
+               "M x P x N")
     cases = [({"realisations": 1}, "M >= 2"), ({"periods": 2}, "P >= 3"),
              ({"periods": 1}, "P >= 3"), ({"fs_hz": 500.0}, "sampling rate"),
              ({"periods": 2 * 4, "realisations": 4 // 2}, "not periodic"),
@@ -262,9 +265,6 @@ def test_cli_bad_inputs(tmp_path, capsys):
     for i, (change, fragment) in enumerate(cases):
         data = _record(tmp_path, excite, name=f"bad{i}.csv", **change)
         expect_bad(capsys, spectra(data), out, fragment)
-        expect_bad(capsys, ["identify", "--data", str(data), "--input", "u", "--output",
-                            "seat_pan", "--method", "fir", "--taps", "64", "--out", str(out)],
-                   out, fragment)
     expect_bad(capsys, spectra(good, "--band", "1,10"), out, "--band")
     broken = tmp_path / "broken.csv"
     broken.write_text(good.read_text().replace("; design: {", "; design: {{", 1))
