@@ -2,8 +2,10 @@
 
 Pintelon and Schoukens, *System Identification*, 2nd ed. 2012, ch. 3 (the robust method). The
 record holds M realisations one after another (``sysid.multisine.multisine_realisations``), P
-periods of N samples each, the first period of each a transient. With U_mp(k), Y_mp(k) the
-DFTs of steady period p = 2..P (P' = P - 1 of them) of realisation m on excited line k:
+periods of N samples each, the first period of each a transient (the structure's response
+must have settled within it: choose the period longer than its slowest decay). With U_mp(k),
+Y_mp(k) the DFTs of steady period p = 2..P (P' = P - 1 of them) of realisation m on excited
+line k:
 
 - G_m = mean_p Y_mp / mean_p U_mp, the realisation's FRF;
 - its noise variance from the spread over the periods (first order, the input's noise
