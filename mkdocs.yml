@@ -3,6 +3,8 @@ site_description: >-
   Workbench for active seat vibration control: biodynamic model fitting, seat path
   identification, adaptive controller design, benchmark and export.
 docs_dir: docs
+exclude_docs: |
+  _ext/
 strict: true
 
 theme:
@@ -68,6 +70,9 @@ plugins:
         python:
           paths: [.]
           options:
+            # reads the project's one-line "name : description" items and Sphinx roles
+            extensions:
+              - docs/_ext/docstring_style.py:ProjectDocstrings
             docstring_style: numpy
             show_submodules: true
             show_source: false
