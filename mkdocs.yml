@@ -12,6 +12,7 @@ theme:
   font: false            # no web fonts: the site reads the same offline
   features:
     - navigation.sections
+    - toc.integrate          # the page's contents in the left bar: room for wide tables
     - navigation.top
     - navigation.footer
     - content.code.copy
@@ -20,6 +21,9 @@ theme:
     - scheme: default
       primary: indigo
       accent: indigo
+
+extra_css:
+  - stylesheets/extra.css
 
 nav:
   - Home: index.md
