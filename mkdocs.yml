@@ -66,6 +66,8 @@ nav:
 plugins:
   - search
   - mkdocs-jupyter:
+      # shown as written: the tests execute them, and executing them here would take the build
+      # well past two minutes (controller_benchmark alone is about 100 s of CPU)
       execute: false
       include_source: true
   - mkdocstrings:
