@@ -7,7 +7,8 @@ embed them and a C99 port can mirror the layout. One sample goes in per call:
 actuator command), ``d`` the measured output (the error sensor e(n)); the return value is the
 modelling error ``e'(n) = d(n) - s_hat(n) * x(n)`` (eq. 7.27), computed with the weights that
 are current at that sample. The whole-record drivers ``lms_identify`` / ``fblms_identify`` loop
-over exactly the same push kernels.
+over exactly the same kernels (``fblms_run`` a whole block at a time, with the block kernels of
+``fblms_push_deferred``: the same numbers as ``fblms_push`` sample by sample).
 
 LMS (eq. 7.30, with optional leakage)
     ``params`` (``LMS_NPARAMS`` = 3): [0] L taps, [1] mu (step), [2] gamma (leakage; the weights
@@ -47,6 +48,10 @@ FBLMS (eq. 7.31-7.35, constrained, overlap-save with 50 % overlap, block length 
     block delay; only the adaptation uses the FFTs. ``fblms_push_deferred`` (same layout, same
     numbers) skips the per-sample output: it keeps d(n) in the error slots and forms the whole
     block's errors at the block end (for callers that need only the weights).
+    Cost per block: the L model outputs as L^2 multiply-adds (the loop over the L outputs
+    innermost, so that they vectorise with each output still summed in the order of
+    ``fblms_push``), and three 2L-point real FFTs (rocket-fft's numba ``np.fft.rfft`` /
+    ``irfft``, whose plans are cached, into buffers that ``fblms_run`` allocates once).
 
 The multi-input multi-output FBLMS (the same algorithm for an n_out x n_in path, sharing each
 output's model error) is in :mod:`sysid.adaptive_multi`.
@@ -155,7 +160,18 @@ def fblms_new_state(taps: int) -> np.ndarray:
 
 
 @cached_kernel()
-def _fblms_update(state, params):
+def fblms_work(n_taps):
+    """Return the scratch buffers of one FBLMS block update, allocated once by a caller that
+    runs many blocks (the whole-record driver) and reused: the 2L-point spectra of the inputs
+    and of the errors/gradient (complex, L + 1 bins each) and a real 2L buffer (the padded
+    errors, then the gradient; its second half first accumulates the block's model outputs)."""
+    return (np.empty(n_taps + 1, dtype=np.complex128), np.empty(n_taps + 1, dtype=np.complex128),
+            np.empty(2 * n_taps))
+
+
+@cached_kernel()
+def _fblms_update(state, params, spec_x, spec_e, buf):
+    """The block's weight update (FFTs into the preallocated ``fblms_work`` buffers)."""
     n_taps = int(params[0])
     mu0 = params[1]
     beta = params[2]
@@ -166,16 +182,16 @@ def _fblms_update(state, params):
     e0 = x0 + 2 * n_taps
     px0 = e0 + n_taps
     pe0 = px0 + n_taps + 1
-    big_x = np.fft.rfft(state[x0 : x0 + 2 * n_taps])
-    epad = np.zeros(2 * n_taps)
-    epad[n_taps:] = state[e0 : e0 + n_taps]
-    big_e = np.fft.rfft(epad)
+    np.fft.rfft(state[x0 : x0 + 2 * n_taps], out=spec_x)
+    buf[:n_taps] = 0.0
+    buf[n_taps:] = state[e0 : e0 + n_taps]
+    np.fft.rfft(buf, out=spec_e)
     first = state[1] == 0.0
     for i in range(n_taps + 1):
-        xr = big_x[i].real
-        xi = big_x[i].imag
-        er = big_e[i].real
-        ei = big_e[i].imag
+        xr = spec_x[i].real
+        xi = spec_x[i].imag
+        er = spec_e[i].real
+        ei = spec_e[i].imag
         px = xr * xr + xi * xi
         pe = er * er + ei * ei
         if first:
@@ -185,12 +201,19 @@ def _fblms_update(state, params):
             state[px0 + i] = beta * state[px0 + i] + (1.0 - beta) * px
             state[pe0 + i] = beta * state[pe0 + i] + (1.0 - beta) * pe
         mu_i = mu0 / (state[px0 + i] + c * state[pe0 + i] + eps)
-        big_e[i] = mu_i * (xr - 1j * xi) * big_e[i]
-    grad = np.fft.irfft(big_e, 2 * n_taps)
+        spec_e[i] = mu_i * (xr - 1j * xi) * spec_e[i]
+    np.fft.irfft(spec_e, 2 * n_taps, out=buf)
     for j in range(n_taps):
-        state[w0 + j] += grad[j]
-        state[x0 + j] = state[x0 + n_taps + j]
+        state[w0 + j] += buf[j]
     state[1] += 1.0
+    _fblms_shift(state, n_taps)
+
+
+@cached_kernel()
+def _fblms_shift(state, n_taps):
+    """Move the block's inputs into the previous-block half of the input buffer."""
+    x0 = _HEADER + n_taps
+    state[x0 : x0 + n_taps] = state[x0 + n_taps : x0 + 2 * n_taps]
 
 
 @cached_kernel()
@@ -218,51 +241,39 @@ def fblms_push(state, params, x, d):
     if pos == n_taps:
         pos = 0
         if state[2] == 0.0:
-            _fblms_update(state, params)
+            spec_x, spec_e, buf = fblms_work(n_taps)
+            _fblms_update(state, params, spec_x, spec_e, buf)
         else:
-            for j in range(n_taps):
-                state[x0 + j] = state[x0 + n_taps + j]
+            _fblms_shift(state, n_taps)
     state[0] = pos
     return e
 
 
 @cached_kernel()
-def _block_errors(state, n_taps):
+def _block_errors(state, n_taps, acc):
     """e'(n) = d(n) - sum_k w_k x(n-k) for the L samples of the completed block.
 
-    Four outputs at a time, each summed over k = 0..L-1 in order from 0.0 (the order of
-    ``fblms_push``), in independent accumulators.
+    Each output y(n) is summed over k = 0..L-1 in order from 0.0 (the order of ``fblms_push``,
+    so the same numbers); the loop over k is outside, the one over the block's L outputs (held
+    in ``acc``, length L) inside, where the L independent sums vectorise. Sets the diverged
+    flag if an e' is not below ``DIVERGED_LEVEL`` and the last e'.
     """
     w0 = _HEADER
     x0 = w0 + n_taps
     e0 = x0 + 2 * n_taps
-    head = n_taps - n_taps % 4
-    for j in range(0, head, 4):
-        y0 = 0.0
-        y1 = 0.0
-        y2 = 0.0
-        y3 = 0.0
-        base = x0 + n_taps + j
-        for k in range(n_taps):
-            wk = state[w0 + k]
-            i = base - k
-            y0 += wk * state[i]
-            y1 += wk * state[i + 1]
-            y2 += wk * state[i + 2]
-            y3 += wk * state[i + 3]
-        state[e0 + j] -= y0
-        state[e0 + j + 1] -= y1
-        state[e0 + j + 2] -= y2
-        state[e0 + j + 3] -= y3
-    for j in range(head, n_taps):
-        y = 0.0
-        for k in range(n_taps):
-            y += state[w0 + k] * state[x0 + n_taps + j - k]
-        state[e0 + j] -= y
+    acc[:] = 0.0
+    for k in range(n_taps):
+        wk = state[w0 + k]
+        seg = state[x0 + n_taps - k : x0 + 2 * n_taps - k]
+        for j in range(n_taps):
+            acc[j] += wk * seg[j]
+    errors = state[e0 : e0 + n_taps]
     for j in range(n_taps):
-        if not abs(state[e0 + j]) < DIVERGED_LEVEL:
+        errors[j] -= acc[j]
+    for j in range(n_taps):
+        if not abs(errors[j]) < DIVERGED_LEVEL:
             state[2] = 1.0
-    state[3] = state[e0 + n_taps - 1]
+    state[3] = errors[n_taps - 1]
 
 
 @cached_kernel(inline="always")
@@ -290,14 +301,13 @@ def fblms_push_deferred(state, params, x, d):
 @cached_kernel()
 def _fblms_block_end(state, params):
     n_taps = int(params[0])
+    spec_x, spec_e, buf = fblms_work(n_taps)
     if state[2] == 0.0:
-        _block_errors(state, n_taps)
+        _block_errors(state, n_taps, buf[n_taps:])
     if state[2] == 0.0:
-        _fblms_update(state, params)
+        _fblms_update(state, params, spec_x, spec_e, buf)
     else:
-        x0 = _HEADER + n_taps
-        for j in range(n_taps):
-            state[x0 + j] = state[x0 + n_taps + j]
+        _fblms_shift(state, n_taps)
 
 
 fblms_taps = model_taps
@@ -305,10 +315,36 @@ fblms_taps = model_taps
 
 @cached_kernel()
 def fblms_run(state, params, x, d):
-    """Push whole arrays through ``fblms_push``; return the modelling errors e'."""
+    """Push whole arrays through the FBLMS identifier; return the modelling errors e'.
+
+    The same numbers as ``fblms_push`` sample by sample (same state at every block end), but
+    each whole block is done at once: its inputs and outputs copied in, its errors formed as in
+    ``fblms_push_deferred`` (also once diverged: then with the frozen weights), the update run
+    in buffers allocated once. A block started before the call, and the samples after the last
+    whole block, go through ``fblms_push``.
+    """
+    n_taps = int(params[0])
+    x_cur = _HEADER + 2 * n_taps
+    e0 = x_cur + n_taps
+    spec_x, spec_e, buf = fblms_work(n_taps)
     out = np.empty(x.size)
-    for n in range(x.size):
+    n = 0
+    while n < x.size and state[0] != 0.0:
         out[n] = fblms_push(state, params, x[n], d[n])
+        n += 1
+    while x.size - n >= n_taps:
+        state[x_cur : x_cur + n_taps] = x[n : n + n_taps]
+        state[e0 : e0 + n_taps] = d[n : n + n_taps]
+        _block_errors(state, n_taps, buf[n_taps:])
+        out[n : n + n_taps] = state[e0 : e0 + n_taps]
+        if state[2] == 0.0:
+            _fblms_update(state, params, spec_x, spec_e, buf)
+        else:
+            _fblms_shift(state, n_taps)
+        n += n_taps
+    while n < x.size:
+        out[n] = fblms_push(state, params, x[n], d[n])
+        n += 1
     return out
 
 

@@ -43,6 +43,22 @@ def test_push_loop_equals_whole_record_driver():
     np.testing.assert_array_equal(e_lms, e_one)
 
 
+@pytest.mark.parametrize(("mu0", "c"), [(0.2, 5.0), (40.0, 0.0)])
+def test_block_wise_driver_split_mid_block_equals_the_per_sample_push(mu0, c):
+    # fblms_run does whole blocks at once: a call that starts inside a block, and a step that
+    # diverges (weights frozen, errors still formed), must give the push loop's numbers.
+    x, d, _ = _thesis_path(3_000, taps=32)
+    params = ad.fblms_new_params(32, mu0, 0.8, c)
+    a, b = ad.fblms_new_state(32), ad.fblms_new_state(32)
+    with np.errstate(all="ignore"):
+        errors = np.r_[ad.fblms_run(a, params, x[:1_001], d[:1_001]),
+                       ad.fblms_run(a, params, x[1_001:], d[1_001:])]
+        one_by_one = [ad.fblms_push(b, params, xi, di) for xi, di in zip(x, d, strict=True)]
+    np.testing.assert_array_equal(errors, one_by_one)
+    np.testing.assert_array_equal(a, b)
+    assert a[2] == (1.0 if mu0 > 2.0 else 0.0)  # the large step diverges inside the record
+
+
 def test_deferred_push_gives_the_same_weights_as_the_per_sample_push():
     x, d, _ = _thesis_path(3_000, taps=32)
     params = ad.fblms_new_params(32, 0.2, 0.8, 5.0)
