@@ -47,12 +47,20 @@ def mfblms_state_length(taps: int, n_in: int, n_out: int) -> int:
 
 
 @cached_kernel()
-def mfblms_push_deferred(state, params, x, d):
-    """Push one sample (inputs x (n_in,), outputs d (n_out,)) into the multi-input FBLMS; at
-    the end of a block its model errors are formed and the weights updated."""
-    n_taps = int(params[0])
-    n_in = int(params[5])
-    n_out = int(params[6])
+def mfblms_work(n_taps, n_in):
+    """Return the scratch buffers of one block update (allocated once by ``mfblms_run``): the
+    inputs' 2L-point spectra (n_in, L + 1), an output's error spectrum and a path's gradient
+    spectrum (L + 1 each, complex), and a real 2L buffer (the padded errors, then a path's
+    gradient; its first half first accumulates the model outputs)."""
+    return (np.empty((n_in, n_taps + 1), dtype=np.complex128),
+            np.empty(n_taps + 1, dtype=np.complex128), np.empty(n_taps + 1, dtype=np.complex128),
+            np.empty(2 * n_taps))
+
+
+@cached_kernel(inline="always")
+def _mfblms_store(state, n_taps, n_in, n_out, x, d):
+    """Store one sample (inputs x (n_in,), outputs d (n_out,)) in the block; return True when
+    it completes the block (the block position is then back at 0)."""
     x0 = _HEADER + n_out * n_in * n_taps
     e0 = x0 + 2 * n_taps * n_in
     pos = int(state[0])
@@ -60,34 +68,61 @@ def mfblms_push_deferred(state, params, x, d):
         state[x0 + 2 * n_taps * j + n_taps + pos] = x[j]
     for i in range(n_out):
         state[e0 + n_taps * i + pos] = d[i]
-    pos += 1
-    if pos == n_taps:
-        pos = 0
-        if state[2] == 0.0:
-            _mfblms_errors(state, n_taps, n_in, n_out)
-        if state[2] == 0.0:
-            _mfblms_update(state, params)
-        for j in range(n_in):
-            for k in range(n_taps):
-                state[x0 + 2 * n_taps * j + k] = state[x0 + 2 * n_taps * j + n_taps + k]
-    state[0] = pos
+    full = pos + 1 == n_taps
+    state[0] = 0.0 if full else pos + 1.0
+    return full
 
 
 @cached_kernel()
-def _mfblms_errors(state, n_taps, n_in, n_out):
-    """e'_i(n) = d_i(n) - sum_j sum_k w_ijk x_j(n - k) over the block (sums in that order)."""
+def mfblms_push_deferred(state, params, x, d):
+    """Push one sample (inputs x (n_in,), outputs d (n_out,)) into the multi-input FBLMS; at
+    the end of a block its model errors are formed and the weights updated."""
+    n_taps = int(params[0])
+    n_in = int(params[5])
+    if _mfblms_store(state, n_taps, n_in, int(params[6]), x, d):
+        spectra, spec_e, grad_f, buf = mfblms_work(n_taps, n_in)
+        _mfblms_block_end(state, params, spectra, spec_e, grad_f, buf)
+
+
+@cached_kernel()
+def _mfblms_block_end(state, params, spectra, spec_e, grad_f, buf):
+    """The block's model errors, then (unless diverged) the update, then the input shift."""
+    n_taps = int(params[0])
+    n_in = int(params[5])
+    n_out = int(params[6])
+    x0 = _HEADER + n_out * n_in * n_taps
+    if state[2] == 0.0:
+        _mfblms_errors(state, n_taps, n_in, n_out, buf[:n_taps])
+    if state[2] == 0.0:
+        _mfblms_update(state, params, spectra, spec_e, grad_f, buf)
+    for j in range(n_in):
+        xj = x0 + 2 * n_taps * j
+        state[xj : xj + n_taps] = state[xj + n_taps : xj + 2 * n_taps]
+
+
+@cached_kernel()
+def _mfblms_errors(state, n_taps, n_in, n_out, acc):
+    """e'_i(n) = d_i(n) - sum_j sum_k w_ijk x_j(n - k) over the block (sums in that order).
+
+    The loops over j and k are outside, the one over the block's L outputs (held in ``acc``)
+    inside, where the L independent sums vectorise; each output is still summed in the order
+    (j, k) from 0.0.
+    """
     x0 = _HEADER + n_out * n_in * n_taps
     e0 = x0 + 2 * n_taps * n_in
     biggest = 0.0
     for i in range(n_out):
+        acc[:] = 0.0
+        for j in range(n_in):
+            w = _HEADER + (i * n_in + j) * n_taps
+            xj = x0 + 2 * n_taps * j
+            for k in range(n_taps):
+                wk = state[w + k]
+                seg = state[xj + n_taps - k : xj + 2 * n_taps - k]
+                for t in range(n_taps):
+                    acc[t] += wk * seg[t]
         for t in range(n_taps):
-            y = 0.0
-            for j in range(n_in):
-                w = _HEADER + (i * n_in + j) * n_taps
-                cur = x0 + 2 * n_taps * j + n_taps + t
-                for k in range(n_taps):
-                    y += state[w + k] * state[cur - k]
-            e = state[e0 + n_taps * i + t] - y
+            e = state[e0 + n_taps * i + t] - acc[t]
             state[e0 + n_taps * i + t] = e
             if not abs(e) < DIVERGED_LEVEL:
                 state[2] = 1.0
@@ -97,7 +132,7 @@ def _mfblms_errors(state, n_taps, n_in, n_out):
 
 
 @cached_kernel()
-def _mfblms_update(state, params):
+def _mfblms_update(state, params, spectra, spec_e, grad_f, buf):
     n_taps = int(params[0])
     mu0 = params[1]
     beta = params[2]
@@ -110,41 +145,46 @@ def _mfblms_update(state, params):
     px0 = e0 + n_taps * n_out
     pe0 = px0 + (n_taps + 1) * n_in
     first = state[1] == 0.0
-    spectra = np.empty((n_in, n_taps + 1), dtype=np.complex128)
     for j in range(n_in):
-        spectra[j] = np.fft.rfft(state[x0 + 2 * n_taps * j : x0 + 2 * n_taps * (j + 1)])
+        np.fft.rfft(state[x0 + 2 * n_taps * j : x0 + 2 * n_taps * (j + 1)], out=spectra[j])
         for b in range(n_taps + 1):
             px = spectra[j, b].real ** 2 + spectra[j, b].imag ** 2
             slot = px0 + (n_taps + 1) * j + b
             state[slot] = px if first else beta * state[slot] + (1.0 - beta) * px
-    epad = np.zeros(2 * n_taps)
     for i in range(n_out):
-        epad[n_taps:] = state[e0 + n_taps * i : e0 + n_taps * (i + 1)]
-        big_e = np.fft.rfft(epad)
+        buf[:n_taps] = 0.0
+        buf[n_taps:] = state[e0 + n_taps * i : e0 + n_taps * (i + 1)]
+        np.fft.rfft(buf, out=spec_e)
         for b in range(n_taps + 1):
-            pe = big_e[b].real ** 2 + big_e[b].imag ** 2
+            pe = spec_e[b].real ** 2 + spec_e[b].imag ** 2
             slot = pe0 + (n_taps + 1) * i + b
             state[slot] = pe if first else beta * state[slot] + (1.0 - beta) * pe
         for j in range(n_in):
-            grad_f = np.empty(n_taps + 1, dtype=np.complex128)
             for b in range(n_taps + 1):
                 mu_b = mu0 / (state[px0 + (n_taps + 1) * j + b]
                               + c * state[pe0 + (n_taps + 1) * i + b] + eps)
                 xr = spectra[j, b].real
                 xi = spectra[j, b].imag
-                grad_f[b] = mu_b * (xr - 1j * xi) * big_e[b]
-            grad = np.fft.irfft(grad_f, 2 * n_taps)
+                grad_f[b] = mu_b * (xr - 1j * xi) * spec_e[b]
+            np.fft.irfft(grad_f, 2 * n_taps, out=buf)
             w = _HEADER + (i * n_in + j) * n_taps
             for k in range(n_taps):
-                state[w + k] += grad[k]
+                state[w + k] += buf[k]
     state[1] += 1.0
 
 
 @cached_kernel()
 def mfblms_run(state, params, x, d):
-    """Push whole (n, n_in) inputs and (n, n_out) outputs through ``mfblms_push_deferred``."""
+    """Push whole (n, n_in) inputs and (n, n_out) outputs through the multi-input FBLMS: the
+    same numbers as ``mfblms_push_deferred`` sample by sample, its block update run in buffers
+    allocated once."""
+    n_taps = int(params[0])
+    n_in = int(params[5])
+    n_out = int(params[6])
+    spectra, spec_e, grad_f, buf = mfblms_work(n_taps, n_in)
     for n in range(x.shape[0]):
-        mfblms_push_deferred(state, params, x[n], d[n])
+        if _mfblms_store(state, n_taps, n_in, n_out, x[n], d[n]):
+            _mfblms_block_end(state, params, spectra, spec_e, grad_f, buf)
 
 
 def _record(values, name: str) -> np.ndarray:
