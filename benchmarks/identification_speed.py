@@ -1,9 +1,10 @@
 """Speed of the on-line identification kernels (sysid.adaptive) against padasip, adafilt, numpy.
 
 All run in this process; compiled kernels are warmed up first (numba cache); the best of 3 runs
-counts. Baselines: padasip ``FilterLMS.run`` (its own vectorised-input loop), a plain per-sample
-numpy LMS, and adafilt's ``FastBlockLMSFilter`` (the same constrained, power-normalised
-overlap-save FBLMS with numpy FFTs, driven block by block: ``filt`` then ``adapt``).
+counts (ours and adafilt timed alternately). Baselines: padasip ``FilterLMS.run`` (its own
+vectorised-input loop), a plain per-sample numpy LMS, and adafilt's ``FastBlockLMSFilter``
+(the same constrained, power-normalised overlap-save FBLMS with numpy FFTs, driven block by
+block: ``filt`` then ``adapt``).
 
 FBLMS against adafilt: the same problem for both, a known 256-tap FIR (the thesis's S(s)
 impulse response, truncated) identified from white input (std 0.01) with white output noise
@@ -11,7 +12,8 @@ impulse response, truncated) identified from white input (std 0.01) with white o
 (normalised mu0 = 0.1 of eq. 7.34 with c = 0, i.e. adafilt's ``stepsize``), the same power
 smoothing (beta = adafilt's ``power_averaging`` = 0.9) and the same power floor (1e-5): the
 comparison is at equal final misalignment ||w - w_true||^2 / ||w_true||^2 (dB), both printed
-(the only difference of the two algorithms is the first block's power estimate).
+(the two algorithms differ only in the first block's power estimate and in how the block's
+model output is formed: adafilt's by an overlap-save FFT, ours by direct sums).
 
 Printed lines: ``fblms_vs_adafilt=...x misalignment_fblms_db=... misalignment_adafilt_db=...``
 and last ``fblms_samples_per_s=... lms_samples_per_s=... speedup_vs_padasip=...
@@ -74,12 +76,20 @@ def _fblms_adafilt(x, d):
     return filt.w
 
 
-def fblms_against_adafilt(n: int = 2_000_000) -> tuple[float, float, float, float]:
-    """(ours samples/s, adafilt samples/s, ours misalignment dB, adafilt misalignment dB)."""
+def fblms_against_adafilt(n: int = 2_000_000, repeats: int = 3):
+    """(ours samples/s, adafilt samples/s, ours misalignment dB, adafilt misalignment dB).
+
+    The two are timed alternately (ours, adafilt, ours, ...) so that both see the same load of
+    a shared machine; the best of ``repeats`` runs of each counts.
+    """
     x, d, w_true = _fir_problem(n)
     _fblms_ours(x[:4096], d[:4096])
-    ours_rate, ours_w = _best_rate(lambda: _fblms_ours(x, d), n)
-    ada_rate, ada_w = _best_rate(lambda: _fblms_adafilt(x, d), n)
+    ours_rate = ada_rate = 0.0
+    for _ in range(repeats):
+        rate, ours_w = _best_rate(lambda: _fblms_ours(x, d), n, repeats=1)
+        ours_rate = max(ours_rate, rate)
+        rate, ada_w = _best_rate(lambda: _fblms_adafilt(x, d), n, repeats=1)
+        ada_rate = max(ada_rate, rate)
     return ours_rate, ada_rate, misalignment_db(ours_w, w_true), misalignment_db(ada_w, w_true)
 
 

@@ -48,9 +48,9 @@ FBLMS (eq. 7.31-7.35, constrained, overlap-save with 50 % overlap, block length 
     block delay; only the adaptation uses the FFTs. ``fblms_push_deferred`` (same layout, same
     numbers) skips the per-sample output: it keeps d(n) in the error slots and forms the whole
     block's errors at the block end (for callers that need only the weights).
-    Cost per block: the L model outputs as L^2 multiply-adds (the loop over the L outputs
-    innermost, so that they vectorise with each output still summed in the order of
-    ``fblms_push``), and three 2L-point real FFTs (rocket-fft's numba ``np.fft.rfft`` /
+    Cost per block: the L model outputs as L^2 multiply-adds (``accumulate_outputs``: the loop
+    over the L outputs innermost, so that they vectorise with each output still summed in the
+    order of ``fblms_push``), and three 2L-point real FFTs (rocket-fft's numba ``np.fft.rfft`` /
     ``irfft``, whose plans are cached, into buffers that ``fblms_run`` allocates once).
 
 The multi-input multi-output FBLMS (the same algorithm for an n_out x n_in path, sharing each
@@ -250,23 +250,47 @@ def fblms_push(state, params, x, d):
 
 
 @cached_kernel()
+def accumulate_outputs(acc, weights, inputs, n_taps):
+    """acc[t] += sum_k weights[k] inputs[L + t - k] (k = 0..L-1 in order) for t = 0..L-1.
+
+    ``inputs`` holds the previous and the current block (2L samples in time order), so acc gets
+    the current block's L FIR outputs. The loop over t is innermost (the L sums are independent
+    and vectorise) and four k are added per pass over acc, left to right: each acc[t] is still
+    summed term by term in the order of k, i.e. the numbers of a plain per-sample dot product.
+    """
+    head = n_taps - n_taps % 4
+    for k in range(0, head, 4):
+        wa = weights[k]
+        wb = weights[k + 1]
+        wc = weights[k + 2]
+        wd = weights[k + 3]
+        top = n_taps - k
+        xa = inputs[top : top + n_taps]
+        xb = inputs[top - 1 : top - 1 + n_taps]
+        xc = inputs[top - 2 : top - 2 + n_taps]
+        xd = inputs[top - 3 : top - 3 + n_taps]
+        for t in range(n_taps):
+            acc[t] = acc[t] + wa * xa[t] + wb * xb[t] + wc * xc[t] + wd * xd[t]
+    for k in range(head, n_taps):
+        wk = weights[k]
+        xk = inputs[n_taps - k : 2 * n_taps - k]
+        for t in range(n_taps):
+            acc[t] += wk * xk[t]
+
+
+@cached_kernel()
 def _block_errors(state, n_taps, acc):
     """e'(n) = d(n) - sum_k w_k x(n-k) for the L samples of the completed block.
 
-    Each output y(n) is summed over k = 0..L-1 in order from 0.0 (the order of ``fblms_push``,
-    so the same numbers); the loop over k is outside, the one over the block's L outputs (held
-    in ``acc``, length L) inside, where the L independent sums vectorise. Sets the diverged
-    flag if an e' is not below ``DIVERGED_LEVEL`` and the last e'.
+    The L outputs are accumulated in ``acc`` (length L) from 0.0 by ``accumulate_outputs``
+    (each summed in the order of ``fblms_push``, so the same numbers). Sets the diverged flag
+    if an e' is not below ``DIVERGED_LEVEL`` and the last e'.
     """
     w0 = _HEADER
     x0 = w0 + n_taps
     e0 = x0 + 2 * n_taps
     acc[:] = 0.0
-    for k in range(n_taps):
-        wk = state[w0 + k]
-        seg = state[x0 + n_taps - k : x0 + 2 * n_taps - k]
-        for j in range(n_taps):
-            acc[j] += wk * seg[j]
+    accumulate_outputs(acc, state[w0 : w0 + n_taps], state[x0 : x0 + 2 * n_taps], n_taps)
     errors = state[e0 : e0 + n_taps]
     for j in range(n_taps):
         errors[j] -= acc[j]

@@ -27,7 +27,7 @@ import scipy.signal
 
 from seatbase.errors import InputError
 from seatbase.kernel_cache import cached_kernel
-from sysid.adaptive import _HEADER, DIVERGED_LEVEL, AdaptiveResult
+from sysid.adaptive import _HEADER, DIVERGED_LEVEL, AdaptiveResult, accumulate_outputs
 
 MFBLMS_NPARAMS = 7
 
@@ -104,9 +104,8 @@ def _mfblms_block_end(state, params, spectra, spec_e, grad_f, buf):
 def _mfblms_errors(state, n_taps, n_in, n_out, acc):
     """e'_i(n) = d_i(n) - sum_j sum_k w_ijk x_j(n - k) over the block (sums in that order).
 
-    The loops over j and k are outside, the one over the block's L outputs (held in ``acc``)
-    inside, where the L independent sums vectorise; each output is still summed in the order
-    (j, k) from 0.0.
+    The block's L outputs of output i are accumulated in ``acc`` from 0.0, input by input, by
+    ``sysid.adaptive.accumulate_outputs`` (vectorised, each still summed in the order (j, k)).
     """
     x0 = _HEADER + n_out * n_in * n_taps
     e0 = x0 + 2 * n_taps * n_in
@@ -116,11 +115,7 @@ def _mfblms_errors(state, n_taps, n_in, n_out, acc):
         for j in range(n_in):
             w = _HEADER + (i * n_in + j) * n_taps
             xj = x0 + 2 * n_taps * j
-            for k in range(n_taps):
-                wk = state[w + k]
-                seg = state[xj + n_taps - k : xj + 2 * n_taps - k]
-                for t in range(n_taps):
-                    acc[t] += wk * seg[t]
+            accumulate_outputs(acc, state[w : w + n_taps], state[xj : xj + 2 * n_taps], n_taps)
         for t in range(n_taps):
             e = state[e0 + n_taps * i + t] - acc[t]
             state[e0 + n_taps * i + t] = e

@@ -59,6 +59,21 @@ def test_block_wise_driver_split_mid_block_equals_the_per_sample_push(mu0, c):
     assert a[2] == (1.0 if mu0 > 2.0 else 0.0)  # the large step diverges inside the record
 
 
+@pytest.mark.parametrize("taps", [1, 3, 8, 13])
+def test_block_outputs_are_summed_in_the_order_of_the_per_sample_dot_product(taps):
+    rng = np.random.default_rng(taps)
+    weights, inputs = rng.normal(size=taps), rng.normal(size=2 * taps)
+    acc = np.zeros(taps)
+    ad.accumulate_outputs(acc, weights, inputs, taps)
+    expected = []
+    for t in range(taps):
+        y = 0.0
+        for k in range(taps):
+            y += weights[k] * inputs[taps + t - k]
+        expected.append(y)
+    np.testing.assert_array_equal(acc, expected)
+
+
 def test_deferred_push_gives_the_same_weights_as_the_per_sample_push():
     x, d, _ = _thesis_path(3_000, taps=32)
     params = ad.fblms_new_params(32, 0.2, 0.8, 5.0)
