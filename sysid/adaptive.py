@@ -169,6 +169,15 @@ def fblms_work(n_taps):
             np.empty(2 * n_taps))
 
 
+@cached_kernel(inline="always")
+def _step_times_conj_x_times_e(mu, xr, xi, er, ei):
+    """mu conj(X) E for X = xr + j xi, E = er + j ei, in real arithmetic: the same numbers as
+    the complex product (mu (xr - j xi)) E (only the sign of an exact zero may differ)."""
+    a = mu * xr
+    b = mu * xi
+    return complex(a * er + b * ei, a * ei - b * er)
+
+
 @cached_kernel()
 def _fblms_update(state, params, spec_x, spec_e, buf):
     """The block's weight update (FFTs into the preallocated ``fblms_work`` buffers)."""
@@ -187,6 +196,9 @@ def _fblms_update(state, params, spec_x, spec_e, buf):
     buf[n_taps:] = state[e0 : e0 + n_taps]
     np.fft.rfft(buf, out=spec_e)
     first = state[1] == 0.0
+    p_x = state[px0 : px0 + n_taps + 1]
+    p_e = state[pe0 : pe0 + n_taps + 1]
+    new = 1.0 - beta
     for i in range(n_taps + 1):
         xr = spec_x[i].real
         xi = spec_x[i].imag
@@ -195,13 +207,13 @@ def _fblms_update(state, params, spec_x, spec_e, buf):
         px = xr * xr + xi * xi
         pe = er * er + ei * ei
         if first:
-            state[px0 + i] = px
-            state[pe0 + i] = pe
+            p_x[i] = px
+            p_e[i] = pe
         else:
-            state[px0 + i] = beta * state[px0 + i] + (1.0 - beta) * px
-            state[pe0 + i] = beta * state[pe0 + i] + (1.0 - beta) * pe
-        mu_i = mu0 / (state[px0 + i] + c * state[pe0 + i] + eps)
-        spec_e[i] = mu_i * (xr - 1j * xi) * spec_e[i]
+            p_x[i] = beta * p_x[i] + new * px
+            p_e[i] = beta * p_e[i] + new * pe
+        mu_i = mu0 / (p_x[i] + c * p_e[i] + eps)
+        spec_e[i] = _step_times_conj_x_times_e(mu_i, xr, xi, er, ei)
     np.fft.irfft(spec_e, 2 * n_taps, out=buf)
     for j in range(n_taps):
         state[w0 + j] += buf[j]

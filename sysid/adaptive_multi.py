@@ -27,7 +27,13 @@ import scipy.signal
 
 from seatbase.errors import InputError
 from seatbase.kernel_cache import cached_kernel
-from sysid.adaptive import _HEADER, DIVERGED_LEVEL, AdaptiveResult, accumulate_outputs
+from sysid.adaptive import (
+    _HEADER,
+    DIVERGED_LEVEL,
+    AdaptiveResult,
+    _step_times_conj_x_times_e,
+    accumulate_outputs,
+)
 
 MFBLMS_NPARAMS = 7
 
@@ -158,9 +164,9 @@ def _mfblms_update(state, params, spectra, spec_e, grad_f, buf):
             for b in range(n_taps + 1):
                 mu_b = mu0 / (state[px0 + (n_taps + 1) * j + b]
                               + c * state[pe0 + (n_taps + 1) * i + b] + eps)
-                xr = spectra[j, b].real
-                xi = spectra[j, b].imag
-                grad_f[b] = mu_b * (xr - 1j * xi) * spec_e[b]
+                grad_f[b] = _step_times_conj_x_times_e(mu_b, spectra[j, b].real,
+                                                       spectra[j, b].imag, spec_e[b].real,
+                                                       spec_e[b].imag)
             np.fft.irfft(grad_f, 2 * n_taps, out=buf)
             w = _HEADER + (i * n_in + j) * n_taps
             for k in range(n_taps):
