@@ -28,7 +28,16 @@ KEYED_PACKAGES = ("seatbase", "sysid", "design")
 
 @functools.cache
 def source_key() -> str:
-    """Hash of the sources of :data:`KEYED_PACKAGES` and the numba and Python versions."""
+    """Hash of the sources of :data:`KEYED_PACKAGES` and the numba and Python versions.
+
+    Computed once per process.
+
+    Returns
+    -------
+    str
+        The first 16 hexadecimal digits of the SHA-256 of the versions and of every ``*.py``
+        file (path and bytes) of the keyed packages.
+    """
     digest = hashlib.sha256(f"{numba.__version__}\n{sys.version}\n".encode())
     root = Path(__file__).resolve().parent.parent
     for package in KEYED_PACKAGES:
@@ -39,7 +48,15 @@ def source_key() -> str:
 
 
 def cache_folder() -> Path:
-    """The folder numba caches this package's kernels in (see the module docstring)."""
+    """The folder numba caches this package's kernels in (see the module docstring).
+
+    Returns
+    -------
+    Path
+        ``<root>/<source_key()>``, the root being ``$NUMBA_CACHE_DIR/activeseat``, else
+        ``$ACTIVESEAT_CACHE_DIR/numba``, else ``$XDG_CACHE_HOME/activeseat/numba`` or
+        ``~/.cache/activeseat/numba``.
+    """
     if os.environ.get("NUMBA_CACHE_DIR"):
         root = Path(os.environ["NUMBA_CACHE_DIR"]) / "activeseat"
     elif os.environ.get(CACHE_ENV):
@@ -55,6 +72,16 @@ def cached_kernel(**options):
 
     numba fixes a function's cache location when it is decorated, so the folder is set for
     the decoration only and numba's global setting is left as it was.
+
+    Parameters
+    ----------
+    **options : dict
+        Further keyword options of ``numba.njit`` (e.g. ``fastmath``, ``inline``).
+
+    Returns
+    -------
+    callable
+        A decorator that compiles a function with those options and the keyed cache.
     """
     def decorate(function):
         previous = config.CACHE_DIR

@@ -54,6 +54,16 @@ def canonical_unit(unit: str, where: str) -> str:
         The unit as written in a file (case and blanks are ignored).
     where : str
         File and field for the error message, e.g. ``"rec.tdms: channel 'acc1'"``.
+
+    Returns
+    -------
+    str
+        The canonical spelling (e.g. ``"m/s^2"`` for ``"m/s²"``); ``""`` for no unit.
+
+    Raises
+    ------
+    InputError
+        If ``unit`` is not in the table of units the tools can interpret.
     """
     key = " ".join(str(unit).split()).lower()
     if key not in _LOOKUP:
@@ -63,7 +73,21 @@ def canonical_unit(unit: str, where: str) -> str:
 
 
 def ratio_unit(output_unit: str, input_unit: str) -> str:
-    """Unit of a path's gain, output per input (``""`` when either is unknown)."""
+    """Unit of a path's gain, output per input (``""`` when either is unknown).
+
+    Parameters
+    ----------
+    output_unit : str
+        Canonical unit of the path's output.
+    input_unit : str
+        Canonical unit of the path's input.
+
+    Returns
+    -------
+    str
+        ``"<output>/<input>"`` (the output in parentheses when it holds a ``/``), the output unit
+        alone when the input is dimensionless (``"1"``), ``""`` when either is empty.
+    """
     if not output_unit or not input_unit:
         return ""
     if input_unit == "1":
