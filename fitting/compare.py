@@ -25,7 +25,23 @@ THESIS_MODEL = {"vertical": "gan2015-vertical", "fore-and-aft": "gan2015-fore-an
 
 
 def target_data(direction: str) -> ResponseData:
-    """Table 3.1 (vertical) or Table 3.2 (fore-and-aft) as :class:`ResponseData`."""
+    """Table 3.1 (vertical) or Table 3.2 (fore-and-aft) as :class:`ResponseData`.
+
+    Parameters
+    ----------
+    direction : str
+        ``"vertical"`` or ``"fore-and-aft"``.
+
+    Returns
+    -------
+    ResponseData
+        The shipped target curves of that direction.
+
+    Raises
+    ------
+    InputError
+        If ``direction`` is neither (the message names ``--direction``).
+    """
     if direction not in TARGETS:
         raise InputError(f"--direction must be 'vertical' or 'fore-and-aft', not {direction!r}")
     return read_response_csv(dataset_path(TARGETS[direction]))
@@ -36,7 +52,31 @@ def compare_models(
 ) -> dict:
     """Table 3.5 rows for ``direction``: ``rows`` of {model, label, ours, thesis, ...}.
 
-    ``fitted`` (a joint fit of the thesis's model) is computed with ``starts`` if not given.
+    Every comparison model of the direction with its published parameters (the fore-and-aft
+    thesis model also with the cb = 621 N s/m erratum), then a joint fit of the thesis's model.
+
+    Parameters
+    ----------
+    direction : str
+        ``"vertical"`` or ``"fore-and-aft"``.
+    starts : int, optional
+        Number of multistart starting points of the joint fit (used only if ``fitted`` is None).
+    seed : int, optional
+        Seed of the multistart starting points (used only if ``fitted`` is None).
+    fitted : FitResult or None, optional
+        A joint fit of the thesis's model; computed with ``starts`` and ``seed`` if not given.
+
+    Returns
+    -------
+    dict
+        ``direction``, ``data`` (the target CSV's name) and ``rows``: per row ``model``,
+        ``label``, ``ours`` (GOF per key, fractions), ``ours_mean``, ``thesis`` (the printed GOF
+        or None) and, for the fitted row, ``parameters``.
+
+    Raises
+    ------
+    InputError
+        If ``direction`` is unknown.
     """
     data = target_data(direction)
     rows = []
@@ -82,7 +122,18 @@ def compare_models(
 
 
 def format_table(comparison: dict) -> str:
-    """Plain-text Table 3.5: per model, our GOF (%) and the thesis's in brackets."""
+    """Plain-text Table 3.5: per model, our GOF (%) and the thesis's in brackets.
+
+    Parameters
+    ----------
+    comparison : dict
+        The result of :func:`compare_models`.
+
+    Returns
+    -------
+    str
+        One header and one line per row; ``~`` in brackets marks a published value below zero.
+    """
     from fitting.data import GOF_KEYS
 
     def cell(ours, thesis, published: bool) -> str:

@@ -30,7 +30,13 @@ CACHE_ENV = "ACTIVESEAT_CACHE_DIR"
 
 
 def cache_dir() -> Path:
-    """``$ACTIVESEAT_CACHE_DIR``, else ``$XDG_CACHE_HOME/activeseat/casadi`` or ``~/.cache/...``."""
+    """``$ACTIVESEAT_CACHE_DIR``, else ``$XDG_CACHE_HOME/activeseat/casadi`` or ``~/.cache/...``.
+
+    Returns
+    -------
+    Path
+        The folder the compiled libraries are cached in (not created here).
+    """
     if os.environ.get(CACHE_ENV):
         return Path(os.environ[CACHE_ENV])
     base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
@@ -38,7 +44,21 @@ def cache_dir() -> Path:
 
 
 def compiled(function: ca.Function, jacobian: bool = False) -> ca.Function:
-    """``function`` loaded from a cached compiled library, or itself if that is not possible."""
+    """``function`` loaded from a cached compiled library, or itself if that is not possible.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        The function to compile (see the module docstring for the cache key).
+    jacobian : bool, optional
+        Also generate its first derivative (``jac_<name>``) in the library.
+
+    Returns
+    -------
+    casadi.Function
+        The external function from the library; ``function`` unchanged when the compiler is
+        missing or compiling or loading fails (same results, only slower).
+    """
     try:
         return ca.external(function.name(), str(_library(function, jacobian)))
     except (OSError, RuntimeError, subprocess.SubprocessError):

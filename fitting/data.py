@@ -36,12 +36,38 @@ class ResponseData:
 
     @property
     def keys(self) -> tuple[str, ...]:
-        """The GOF keys present, in Table 3.5 order."""
+        """The GOF keys present, in Table 3.5 order.
+
+        Returns
+        -------
+        tuple of str
+            The keys of :data:`GOF_KEYS` that ``curves`` holds.
+        """
         return tuple(k for k in GOF_KEYS if k in self.curves)
 
 
 def read_response_csv(path: str | os.PathLike) -> ResponseData:
-    """Read and validate a measured-response CSV; raise InputError naming the file and problem."""
+    """Read and validate a measured-response CSV; raise InputError naming the file and problem.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV: a ``frequency_hz`` column (Hz) and at least one of ``stht_mag``,
+        ``stht_phase_deg``, ``dpmi_mag`` (N s/m), ``dpmi_phase_deg``, ``apm_mag`` (kg),
+        ``apm_phase_deg``; other columns are ignored.
+
+    Returns
+    -------
+    ResponseData
+        The curves present, keyed by GOF key.
+
+    Raises
+    ------
+    InputError
+        If the file is missing or not a CSV, lacks ``frequency_hz`` or every fittable column, has
+        fewer than 3 rows, a non-numeric or missing value, a non-positive, repeated or unsorted
+        frequency, or a non-positive magnitude.
+    """
     path = Path(path)
     try:
         frame = pd.read_csv(path)

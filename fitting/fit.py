@@ -64,7 +64,21 @@ class FitResult:
     per_function: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def to_json(self, data_path: str, data_sha256: str) -> dict:
-        """The FIT.json payload."""
+        """The FIT.json payload.
+
+        Parameters
+        ----------
+        data_path : str
+            Path of the fitted data file, recorded as ``data.path``.
+        data_sha256 : str
+            SHA-256 of that file, recorded as ``data.sha256``.
+
+        Returns
+        -------
+        dict
+            The result's fields (``reference_gof`` and ``per_function_parameters`` only when set)
+            and the ``data`` block.
+        """
         payload = {
             "model": self.model,
             "mode": self.mode,
@@ -169,7 +183,20 @@ class FitProblem:
         return ca.vec(residual.T), jac_t.T
 
     def residual_jacobian(self, x: np.ndarray, ref: np.ndarray) -> tuple[ca.DM, ca.DM]:
-        """Normalised residuals and their Jacobian in log-parameters (AD) at ``x``."""
+        """Normalised residuals and their Jacobian in log-parameters (AD) at ``x``.
+
+        Parameters
+        ----------
+        x : np.ndarray
+            Log-parameters (natural logarithm of the SI values), in ``names`` order.
+        ref : np.ndarray
+            Phase references (deg), one row per phase key, one column per frequency.
+
+        Returns
+        -------
+        tuple of casadi.DM
+            The residual vector (curve-major, unweighted) and its Jacobian d r / d x.
+        """
         if "jacobian" not in self._solvers:
             index = range(len(self.keys))
             residual, jac = self._stacked(index, np.ones(len(self.keys)))
@@ -190,6 +217,27 @@ class FitProblem:
         With ``least_squares`` it minimises ``0.5 sum_k w_k (1 - GOF_k)^2`` instead, i.e. half
         the weighted sum of squared normalised residuals (the form a least-squares solver uses),
         with IPOPT given the Gauss-Newton Hessian ``J^T J`` of the AD residual Jacobian ``J``.
+
+        Parameters
+        ----------
+        selection : tuple of str
+            The GOF keys in the objective.
+        weights : tuple of float
+            One weight per key of ``selection`` (normalised to sum 1 for the mean GOF).
+        constrained : bool
+            Add every curve's GOF as a constraint ``g`` (bounds given at solve time).
+        least_squares : bool, optional
+            Use the least-squares form (tolerance :data:`LEAST_SQUARES_TOL`).
+
+        Returns
+        -------
+        casadi.Function
+            The IPOPT ``nlpsol`` of x (log-parameters) and p (the phase references).
+
+        Raises
+        ------
+        ValueError
+            If both ``least_squares`` and ``constrained`` are set.
         """
         key = (selection, weights, constrained, least_squares)
         if key not in self._solvers:
@@ -264,7 +312,18 @@ class FitProblem:
         }
 
     def normalised_residuals(self, x: np.ndarray) -> np.ndarray:
-        """Residuals of every curve divided by ``|mean| sqrt(N - 2)`` (numpy; GOF_k = 1 - |r_k|)."""
+        """Residuals of every curve divided by ``|mean| sqrt(N - 2)`` (numpy; GOF_k = 1 - |r_k|).
+
+        Parameters
+        ----------
+        x : np.ndarray
+            Log-parameters, in ``names`` order.
+
+        Returns
+        -------
+        np.ndarray
+            The residuals of the curves present, concatenated curve by curve (dimensionless).
+        """
         response = frequency_response(self.spec, self.parameters(x), self.data.frequency_hz)
         curves = model_curves(response, self.data)
         nf = self.data.frequency_hz.size
@@ -275,6 +334,18 @@ class FitProblem:
         return np.concatenate(parts)
 
     def parameters(self, x: np.ndarray) -> dict[str, float]:
+        """The parameter values of the log-parameters ``x``.
+
+        Parameters
+        ----------
+        x : np.ndarray
+            Log-parameters, in ``names`` order.
+
+        Returns
+        -------
+        dict of str to float
+            Parameter name -> ``exp(x_i)`` (SI units).
+        """
         return {name: float(np.exp(v)) for name, v in zip(self.names, x, strict=True)}
 
     def _responses(self, x: np.ndarray) -> dict[str, np.ndarray]:
@@ -283,7 +354,19 @@ class FitProblem:
         return {f: parts[2 * i] + 1j * parts[2 * i + 1] for i, f in enumerate(FUNCTIONS)}
 
     def reference_phases(self, x: np.ndarray) -> np.ndarray:
-        """Aligned unwrapped model phases (deg) at ``x``, one row per phase key."""
+        """Aligned unwrapped model phases (deg) at ``x``, one row per phase key.
+
+        Parameters
+        ----------
+        x : np.ndarray
+            Log-parameters, in ``names`` order.
+
+        Returns
+        -------
+        np.ndarray
+            (phase keys, frequencies) phases in degrees, aligned with
+            :func:`fitting.gof.aligned_phase_deg`.
+        """
         response = self._responses(x)
         rows = [
             aligned_phase_deg(response[k.split("_")[0]], self.data.curves[k])
@@ -299,7 +382,32 @@ class FitProblem:
         lbg: np.ndarray | None = None,
         least_squares: bool = False,
     ) -> tuple[np.ndarray, dict]:
-        """Solve from ``x0``, re-solving while the phase offsets change; return x and stats."""
+        """Solve from ``x0``, re-solving while the phase offsets change; return x and stats.
+
+        At most :data:`MAX_PHASE_ROUNDS` solves; the phase references are recomputed at each
+        solution (module docstring).
+
+        Parameters
+        ----------
+        x0 : np.ndarray
+            Starting log-parameters (clipped to the log-bounds).
+        selection : sequence of str
+            The GOF keys in the objective.
+        weights : sequence of float
+            One weight per key of ``selection``.
+        lbg : np.ndarray or None, optional
+            Lower bounds of every curve's GOF (fractions; -inf for none); None: unconstrained.
+        least_squares : bool, optional
+            Use the least-squares form of :meth:`solver`.
+
+        Returns
+        -------
+        x : np.ndarray
+            The solution's log-parameters, inside the log-bounds.
+        stats : dict
+            ``status`` (IPOPT's return status), ``iterations`` (summed over the rounds) and
+            ``success``.
+        """
         solver = self.solver(tuple(selection), tuple(weights), lbg is not None, least_squares)
         x = np.clip(np.asarray(x0, dtype=float), self.lbx, self.ubx)
         iterations, status = 0, "not run"
@@ -431,7 +539,24 @@ def _cx_div(x: tuple, y: tuple) -> tuple:
 def start_points(
     bounds: Mapping[str, Bound], names: Sequence[str], starts: int, seed: int
 ) -> np.ndarray:
-    """Starting points in log space: the initial values, then uniform in the log-bounds."""
+    """Starting points in log space: the initial values, then uniform in the log-bounds.
+
+    Parameters
+    ----------
+    bounds : Mapping[str, Bound]
+        Initial value and bounds of each parameter (SI units).
+    names : sequence of str
+        The parameters, in the order of the columns.
+    starts : int
+        Number of starting points.
+    seed : int
+        Seed of the random starting points.
+
+    Returns
+    -------
+    np.ndarray
+        (starts, len(names)) log-parameters; the first row holds the initial values.
+    """
     lower = np.log([bounds[n].lower for n in names])
     upper = np.log([bounds[n].upper for n in names])
     initial = np.log([bounds[n].initial for n in names])
@@ -451,7 +576,44 @@ def fit_model(
     weights: Mapping[str, float] | None = None,
     reference: Mapping[str, float | None] | None = None,
 ) -> FitResult:
-    """Fit ``spec`` to ``data`` (see the module docstring); raise InputError for a bad setting."""
+    """Fit ``spec`` to ``data`` (see the module docstring); raise InputError for a bad setting.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The body model.
+    data : ResponseData
+        The measured curves.
+    bounds : Mapping[str, Bound] or None, optional
+        Initial values and bounds (SI units); None: the model's own.
+    mode : str, optional
+        ``"joint"`` (all curves at once) or ``"thesis"`` (each function on its own, then the
+        parameter sets averaged, section 3.5).
+    objective : str, optional
+        ``"mean"`` (weighted mean GOF) or ``"dominate"`` (the mean subject to every GOF at
+        least its reference; ``joint`` mode only).
+    starts : int, optional
+        Number of multistart starting points (at least 1).
+    seed : int, optional
+        Seed of the random starting points.
+    weights : Mapping[str, float] or None, optional
+        Positive weight per GOF key of ``data`` (1 for a key not given).
+    reference : Mapping[str, float or None] or None, optional
+        Reference GOF (fractions) of ``dominate``; None: Table 3.5's row of the model.
+
+    Returns
+    -------
+    FitResult
+        Parameters, standard errors, correlations, flags, GOF (recomputed with
+        :func:`fitting.gof.gof_table`) and solver statistics.
+
+    Raises
+    ------
+    InputError
+        If the model has no bounds and none are given, a parameter has no bound, ``mode``,
+        ``objective`` or their combination is invalid, ``starts`` < 1, or a weight names no
+        curve of the data or is not positive.
+    """
     bounds = bounds if bounds is not None else spec.bounds
     if bounds is None:
         raise InputError(f"model '{spec.name}' has no bounds: give --bounds CSV")

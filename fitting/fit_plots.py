@@ -24,7 +24,24 @@ def response_plot_png(
     data: ResponseData,
     title: str = "",
 ) -> bytes:
-    """Magnitude and phase of every function in ``data`` for each labelled parameter set."""
+    """Magnitude and phase of every function in ``data`` for each labelled parameter set.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The body model.
+    curves : Mapping[str, Mapping[str, float]]
+        Legend label -> parameter set (SI units) to draw.
+    data : ResponseData
+        The measured curves, drawn as dots; its functions set the columns of the figure.
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    bytes
+        The PNG image (magnitudes on top, phases in degrees aligned to the data below).
+    """
     functions = [f for f in FUNCTIONS if any(k.startswith(f + "_") for k in data.keys)]
     grid = np.linspace(data.frequency_hz[0], data.frequency_hz[-1], 300)
     fig, axes = plt.subplots(2, len(functions), figsize=(4.2 * len(functions), 6), squeeze=False)

@@ -17,7 +17,22 @@ from fitting.models import ModelSpec, frequency_response
 
 
 def gof(measured: np.ndarray, computed: np.ndarray) -> float:
-    """GOF of one curve (a fraction; 1 is a perfect fit, it can be negative)."""
+    """GOF of one curve (a fraction; 1 is a perfect fit, it can be negative).
+
+    ``1 - sqrt(sum((y_m - y_c)^2) / (N - 2)) / |mean(y_m)|`` (module docstring).
+
+    Parameters
+    ----------
+    measured : np.ndarray
+        The measured values y_m (N of them).
+    computed : np.ndarray
+        The model's values y_c at the same frequencies, same unit.
+
+    Returns
+    -------
+    float
+        The goodness of fit.
+    """
     measured = np.asarray(measured, dtype=float)
     computed = np.asarray(computed, dtype=float)
     rms = np.sqrt(np.sum((measured - computed) ** 2) / (measured.size - 2))
@@ -25,14 +40,41 @@ def gof(measured: np.ndarray, computed: np.ndarray) -> float:
 
 
 def aligned_phase_deg(response: np.ndarray, measured_phase_deg: np.ndarray) -> np.ndarray:
-    """Unwrapped phase of a complex response (deg), shifted by 360 k to the measured phase."""
+    """Unwrapped phase of a complex response (deg), shifted by 360 k to the measured phase.
+
+    Parameters
+    ----------
+    response : np.ndarray
+        Complex response along frequency.
+    measured_phase_deg : np.ndarray
+        The measured phase at the same frequencies (deg).
+
+    Returns
+    -------
+    np.ndarray
+        The unwrapped phase (deg) plus the multiple of 360 degrees nearest the mean difference
+        to the measured phase (one shift for the whole curve).
+    """
     phase = np.degrees(np.unwrap(np.angle(response)))
     shift = 360.0 * np.round(np.mean(np.asarray(measured_phase_deg) - phase) / 360.0)
     return phase + shift
 
 
 def model_curves(response: Mapping[str, np.ndarray], data: ResponseData) -> dict[str, np.ndarray]:
-    """The model's curve for each GOF key present in ``data`` (magnitudes, aligned phases)."""
+    """The model's curve for each GOF key present in ``data`` (magnitudes, aligned phases).
+
+    Parameters
+    ----------
+    response : Mapping[str, np.ndarray]
+        Complex response per function (``stht``, ``dpmi``, ``apm``) at ``data``'s frequencies.
+    data : ResponseData
+        The measured curves (their keys and phases for the alignment).
+
+    Returns
+    -------
+    dict of str to np.ndarray
+        GOF key -> magnitude (SI unit) or phase aligned with :func:`aligned_phase_deg` (deg).
+    """
     curves = {}
     for key in data.keys:
         function, part = key.split("_")
@@ -46,12 +88,38 @@ def model_curves(response: Mapping[str, np.ndarray], data: ResponseData) -> dict
 def gof_table(
     spec: ModelSpec, parameters: Mapping[str, float], data: ResponseData
 ) -> dict[str, float | None]:
-    """GOF of every Table 3.5 key (None for a curve the data lacks)."""
+    """GOF of every Table 3.5 key (None for a curve the data lacks).
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The body model.
+    parameters : Mapping[str, float]
+        Its parameter values (SI units).
+    data : ResponseData
+        The measured curves.
+
+    Returns
+    -------
+    dict of str to float or None
+        :data:`GOF_KEYS` -> GOF (fraction), None where ``data`` has no such curve.
+    """
     response = frequency_response(spec, parameters, data.frequency_hz)
     curves = model_curves(response, data)
     return {k: (gof(data.curves[k], curves[k]) if k in curves else None) for k in GOF_KEYS}
 
 
 def mean_gof(table: Mapping[str, float | None]) -> float:
-    """Mean of the GOF values present in a table."""
+    """Mean of the GOF values present in a table.
+
+    Parameters
+    ----------
+    table : Mapping[str, float or None]
+        GOF per key as from :func:`gof_table` (None values are skipped).
+
+    Returns
+    -------
+    float
+        The mean GOF (fraction).
+    """
     return float(np.mean([v for v in table.values() if v is not None]))

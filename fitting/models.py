@@ -98,7 +98,13 @@ class ModelSpec:
 
     @property
     def body_names(self) -> tuple[str, ...]:
-        """Names of the bodies (one generalised coordinate each), in declared order."""
+        """Names of the bodies (one generalised coordinate each), in declared order.
+
+        Returns
+        -------
+        tuple of str
+            The bodies' names.
+        """
         return tuple(b.name for b in self.bodies)
 
 
@@ -131,20 +137,56 @@ def _models_dir() -> Path:
 
 
 def library() -> tuple[str, ...]:
-    """Names of the library models: every ``datasets/models/*.toml`` except the ``example-*``
-    files (which document the format), sorted. A new body model is one TOML file there."""
+    """Names of the library models, sorted.
+
+    Every ``datasets/models/*.toml`` except the ``example-*`` files (which document the
+    format). A new body model is one TOML file there.
+
+    Returns
+    -------
+    tuple of str
+        The model names (file stems).
+    """
     return tuple(sorted(p.stem for p in _models_dir().glob("*.toml")
                         if not p.stem.startswith("example-")))
 
 
 def table_3_5_models(direction: str) -> tuple[str, ...]:
-    """The library models of Table 3.5's ``direction`` block, in the table's order."""
+    """The library models of Table 3.5's ``direction`` block, in the table's order.
+
+    Parameters
+    ----------
+    direction : str
+        ``"vertical"`` or ``"fore-and-aft"``.
+
+    Returns
+    -------
+    tuple of str
+        The model names (empty for an unknown direction).
+    """
     frame = pd.read_csv(datasets_dir() / "table_3_5_gof.csv")
     return tuple(frame.loc[frame["direction"] == direction, "model"])
 
 
 def read_bounds_csv(path: str | os.PathLike) -> dict[str, Bound]:
-    """Read a ``name,initial,lower,upper`` CSV; raise InputError for an inconsistent row."""
+    """Read a ``name,initial,lower,upper`` CSV; raise InputError for an inconsistent row.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV of parameter bounds (SI units).
+
+    Returns
+    -------
+    dict of str to Bound
+        Parameter name -> its initial value and bounds.
+
+    Raises
+    ------
+    InputError
+        If the file is missing or unreadable, a column is missing, a value is not a finite
+        number, a lower bound is not positive, or lower <= initial <= upper does not hold.
+    """
     path = Path(path)
     frame = _read_table(path, ("name", "initial", "lower", "upper"))
     bounds = {}
@@ -200,6 +242,24 @@ def read_parameter_values(path: str | os.PathLike, model: str | None = None) -> 
     """Read parameter values: a JSON object with a ``parameters`` mapping or a ``name,value`` CSV.
 
     A CSV with a ``model`` column (Table 3.6) keeps only the rows of ``model``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.json`` file (e.g. a FIT.json) or a CSV.
+    model : str or None, optional
+        The model whose rows a CSV with a ``model`` column contributes.
+
+    Returns
+    -------
+    dict of str to float
+        Parameter name -> value (SI units).
+
+    Raises
+    ------
+    InputError
+        If the file is unreadable, a JSON file has no ``parameters`` mapping, a CSV lacks
+        ``name`` or ``value``, or a value is not a finite number.
     """
 
     path = Path(path)
@@ -244,7 +304,24 @@ def _names_of(term: Term) -> tuple[str, ...]:
 
 
 def load_model(name_or_path: str | os.PathLike) -> ModelSpec:
-    """Load a library model by name (see :func:`library`) or a model TOML file."""
+    """Load a library model by name (see :func:`library`) or a model TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or os.PathLike
+        A library name or the path of a ``.toml`` model file.
+
+    Returns
+    -------
+    ModelSpec
+        The parsed and validated model.
+
+    Raises
+    ------
+    InputError
+        If the name is not in the library and is not a ``.toml`` path, the file is not valid
+        TOML, or the model is inconsistent (missing keys, unknown bodies, bad terms or bounds).
+    """
     text = str(name_or_path)
     if text in library():
         path = _models_dir() / f"{text}.toml"
@@ -389,7 +466,23 @@ def _model_bounds(raw: dict, path: Path, names: tuple[str, ...]) -> dict[str, Bo
 
 
 def thesis_parameters(name: str) -> dict[str, float]:
-    """Published parameters of a library model: Table 3.4 (gan2015-*) or Table 3.6 (others)."""
+    """Published parameters of a library model: Table 3.4 (gan2015-*) or Table 3.6 (others).
+
+    Parameters
+    ----------
+    name : str
+        A library model name.
+
+    Returns
+    -------
+    dict of str to float
+        Parameter name -> published value (SI units).
+
+    Raises
+    ------
+    InputError
+        If the model is unknown or has no published parameters.
+    """
     spec = load_model(name)
     if spec.reference_parameters is None:
         raise InputError(f"model '{name}' has no published parameters")
@@ -397,7 +490,23 @@ def thesis_parameters(name: str) -> dict[str, float]:
 
 
 def reference_gof(name: str) -> dict[str, float | None]:
-    """Table 3.5 GOF of a library model as fractions (None where the table prints "~")."""
+    """Table 3.5 GOF of a library model as fractions (None where the table prints "~").
+
+    Parameters
+    ----------
+    name : str
+        A model of Table 3.5.
+
+    Returns
+    -------
+    dict of str to float or None
+        The six GOF keys (``stht_mag`` ... ``apm_phase``) -> printed GOF / 100.
+
+    Raises
+    ------
+    InputError
+        If the model has no row in Table 3.5.
+    """
     frame = pd.read_csv(datasets_dir() / "table_3_5_gof.csv")
     rows = frame[frame["model"] == name]
     if rows.empty:
@@ -408,7 +517,22 @@ def reference_gof(name: str) -> dict[str, float | None]:
 
 
 def check_parameters(spec: ModelSpec, parameters: Mapping[str, float], where: str) -> None:
-    """Raise InputError unless ``parameters`` gives a finite positive-or-zero value for each."""
+    """Raise InputError unless ``parameters`` gives a finite positive-or-zero value for each.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model whose ``parameter_names`` must all be given.
+    parameters : Mapping[str, float]
+        Parameter values (SI units); extra names are ignored.
+    where : str
+        Where the values come from, for the error message.
+
+    Raises
+    ------
+    InputError
+        If a parameter is missing, not finite or negative.
+    """
     missing = [n for n in spec.parameter_names if n not in parameters]
     if missing:
         raise InputError(f"{where}: missing parameter(s) {', '.join(missing)} of {spec.name}")
@@ -425,10 +549,24 @@ def assemble(spec: ModelSpec, values: Mapping[str, Any], zero: Any = 0.0) -> dic
     """Assemble M, C, K and the base and output terms as nested lists of scalar expressions.
 
     Works for floats and for CasADi symbols alike (``values`` maps names to either).
-    Returns ``mass``, ``damping``, ``stiffness`` (n x n lists), ``base_stiffness``,
-    ``base_damping`` (n lists: the forcing per unit base displacement/velocity), ``head``
-    (n list: head translation per coordinate), ``force`` (list of (k, c, support_row or None,
-    body_row) for the driving-point couplings; rows are coordinate-to-translation maps).
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    values : Mapping[str, Any]
+        Parameter name -> value (float, SI units) or CasADi symbol.
+    zero : Any, optional
+        The zero of the scalar type (``0.0`` or a CasADi zero).
+
+    Returns
+    -------
+    dict of str to list
+        ``mass``, ``damping``, ``stiffness`` (n x n lists), ``base_stiffness``,
+        ``base_damping`` (n lists: the forcing per unit base displacement/velocity), ``head``
+        (n list: head translation per coordinate), ``force`` (list of (k, c, support_row or
+        None, body_row) for the driving-point couplings; rows are coordinate-to-translation
+        maps).
     """
 
     def ev(term: Term) -> Any:
@@ -518,7 +656,25 @@ def _float_values(spec: ModelSpec, parameters: Mapping[str, float]) -> dict[str,
 
 
 def mechanical_system(spec: ModelSpec, parameters: Mapping[str, float]) -> MechanicalSystem:
-    """Assemble the numeric M, C, K (and base coupling, head output) of ``spec``."""
+    """Assemble the numeric M, C, K (and base coupling, head output) of ``spec``.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    parameters : Mapping[str, float]
+        Its parameter values (SI units).
+
+    Returns
+    -------
+    MechanicalSystem
+        The matrices in the model's generalised coordinates (kg, N s/m, N/m).
+
+    Raises
+    ------
+    InputError
+        If a parameter is missing, not finite or negative (:func:`check_parameters`).
+    """
     parts = assemble(spec, _float_values(spec, parameters))
     return MechanicalSystem(
         body_names=spec.body_names,
@@ -535,7 +691,27 @@ def mechanical_system(spec: ModelSpec, parameters: Mapping[str, float]) -> Mecha
 def frequency_response(
     spec: ModelSpec, parameters: Mapping[str, float], frequency_hz: np.ndarray
 ) -> dict[str, np.ndarray]:
-    """Complex STHT (1), DPMI (N s/m) and APM (kg) of ``spec`` at each frequency (vectorised)."""
+    """Complex STHT (1), DPMI (N s/m) and APM (kg) of ``spec`` at each frequency (vectorised).
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    parameters : Mapping[str, float]
+        Its parameter values (SI units).
+    frequency_hz : np.ndarray
+        Frequencies in Hz (positive).
+
+    Returns
+    -------
+    dict of str to np.ndarray
+        ``stht``, ``dpmi`` and ``apm``: complex responses, one per frequency (module docstring).
+
+    Raises
+    ------
+    InputError
+        If a parameter is missing, not finite or negative (:func:`check_parameters`).
+    """
     parts = assemble(spec, _float_values(spec, parameters))
     return _response_numpy(parts, np.asarray(frequency_hz, dtype=float))
 

@@ -15,6 +15,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # One module a line, sorted: modules converted to numpydoc join the list.
 NUMPYDOC_MODULES = (
+    "fitting/__init__.py",
+    "fitting/compare.py",
+    "fitting/compiled.py",
+    "fitting/data.py",
+    "fitting/fit.py",
+    "fitting/fit_plots.py",
+    "fitting/gof.py",
+    "fitting/models.py",
     "seatbase/__init__.py",
     "seatbase/errors.py",
     "seatbase/files.py",
