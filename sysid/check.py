@@ -56,7 +56,13 @@ class Row:
 
     @property
     def drifted(self) -> bool:
-        """The difference exceeds the allowance (a NaN difference counts as drift)."""
+        """The difference exceeds the allowance (a NaN difference counts as drift).
+
+        Returns
+        -------
+        bool
+            ``not |difference| <= allowed``.
+        """
         return not abs(self.difference) <= self.allowed
 
 
@@ -69,11 +75,24 @@ class Comparison:
 
     @property
     def drifted(self) -> bool:
-        """Any row drifted."""
+        """Any row drifted.
+
+        Returns
+        -------
+        bool
+            True when at least one row's difference exceeds its allowance.
+        """
         return any(r.drifted for r in self.rows)
 
     def table(self) -> str:
-        """A fixed-width text table, one line per row."""
+        """A fixed-width text table, one line per row.
+
+        Returns
+        -------
+        str
+            A header line, then per row the quantity, unit, baseline, new value, difference,
+            allowance and ``ok`` or ``DRIFT``.
+        """
         lines = [f"{'quantity':<30} {'unit':<6} {'baseline':>12} {'new':>12} {'diff':>11}"
                  f" {'allowed':>10}  status"]
         for r in self.rows:
@@ -94,7 +113,32 @@ def _response(model, f_hz):
 
 
 def compare_paths(new_path, base_path, tol: Tolerances, targets_hz=None) -> Comparison:
-    """Compare two PATH.json files (module docstring)."""
+    """Compare two PATH.json files (module docstring).
+
+    Parameters
+    ----------
+    new_path : str or os.PathLike
+        The new PATH.json.
+    base_path : str or os.PathLike
+        The baseline PATH.json (same input and output).
+    tol : Tolerances
+        The allowances.
+    targets_hz : sequence of float or None, optional
+        Frequencies (Hz) at which gain and phase are compared; None: the baseline's modes,
+        else those of 4, 6, 8 and 12 Hz below Nyquist.
+
+    Returns
+    -------
+    Comparison
+        Kind ``"path"``: the number of modes, each baseline mode's frequency (Hz) and damping
+        against the nearest new mode, then gain (dB) and phase (deg) at each target.
+
+    Raises
+    ------
+    InputError
+        If a file is unreadable, the two paths join different channels, or a target is not
+        positive and below the lower Nyquist frequency.
+    """
     new, base = load_path(new_path), load_path(base_path)
     if (new.input, new.output) != (base.input, base.output):
         raise InputError(f"{new_path}: path {new.input} -> {new.output} is not the baseline's"
@@ -137,7 +181,29 @@ def compare_paths(new_path, base_path, tol: Tolerances, targets_hz=None) -> Comp
 
 
 def compare_fits(new_path, base_path, tol: Tolerances) -> Comparison:
-    """Compare two FIT.json files (module docstring)."""
+    """Compare two FIT.json files (module docstring).
+
+    Parameters
+    ----------
+    new_path : str or os.PathLike
+        The new FIT.json.
+    base_path : str or os.PathLike
+        The baseline FIT.json (same model).
+    tol : Tolerances
+        The allowances.
+
+    Returns
+    -------
+    Comparison
+        Kind ``"fit"``: each baseline parameter (SI units), then each GOF present in both
+        (only a fall counts as a difference).
+
+    Raises
+    ------
+    InputError
+        If a file is unreadable or lacks ``model``, ``parameters`` or ``gof``, the models
+        differ, or a baseline parameter is missing from the new file.
+    """
     new, base = read_json(new_path), read_json(base_path)
     for name, doc in ((new_path, new), (base_path, base)):
         for key in ("model", "parameters", "gof"):
@@ -167,7 +233,30 @@ def compare_fits(new_path, base_path, tol: Tolerances) -> Comparison:
 
 def compare_files(new_path: str | os.PathLike, base_path: str | os.PathLike,
                   tol: Tolerances | None = None, targets_hz=None) -> Comparison:
-    """Compare two PATH.json or two FIT.json files, told apart by their keys."""
+    """Compare two PATH.json or two FIT.json files, told apart by their keys.
+
+    Parameters
+    ----------
+    new_path : str or os.PathLike
+        The new file.
+    base_path : str or os.PathLike
+        The baseline file, of the same kind.
+    tol : Tolerances or None, optional
+        The allowances; None: the defaults of :class:`Tolerances`.
+    targets_hz : sequence of float or None, optional
+        Gain and phase frequencies (Hz) of a path comparison (see :func:`compare_paths`).
+
+    Returns
+    -------
+    Comparison
+        The rows of :func:`compare_paths` or :func:`compare_fits`.
+
+    Raises
+    ------
+    InputError
+        If a file is neither kind (``taps`` for a path, ``parameters`` for a fit), the two
+        kinds differ, or the comparison itself refuses the files.
+    """
     tol = tol or Tolerances()
     kinds = []
     for name in (new_path, base_path):

@@ -44,12 +44,35 @@ def _modal_matrices(model: PathModel):
 
 
 def is_pole_residue(model: PathModel) -> bool:
-    """True for the continuous pole-residue modal form."""
+    """True for the continuous pole-residue modal form.
+
+    Parameters
+    ----------
+    model : PathModel
+        An identified path.
+
+    Returns
+    -------
+    bool
+        Whether ``model`` is a ``modal`` path of ``model_form`` ``"pole-residue"``.
+    """
     return model.kind == "modal" and model.model_form == "pole-residue"
 
 
 def to_scipy(model: PathModel):
-    """``scipy.signal.StateSpace`` (continuous, pole-residue paths) or discrete ``dlti`` FIR."""
+    """``scipy.signal.StateSpace`` (continuous, pole-residue paths) or discrete ``dlti`` FIR.
+
+    Parameters
+    ----------
+    model : PathModel
+        An identified path (module docstring for the two forms).
+
+    Returns
+    -------
+    scipy.signal.StateSpace or scipy.signal.dlti
+        The continuous modal state-space model (one output per fitted output), or the FIR
+        transfer function with sample time ``1 / fs_hz`` (s).
+    """
     if is_pole_residue(model):
         return signal.StateSpace(*_modal_matrices(model))
     taps = np.asarray(model.taps, float)
@@ -60,6 +83,17 @@ def to_control(model: PathModel):
     """``control.StateSpace`` (continuous, pole-residue paths) or discrete FIR ``control.tf``.
 
     Needs the ``control`` package (python-control).
+
+    Parameters
+    ----------
+    model : PathModel
+        An identified path (module docstring for the two forms).
+
+    Returns
+    -------
+    control.StateSpace or control.TransferFunction
+        The system with the path's input and output names; the FIR one with sample time
+        ``1 / fs_hz`` (s).
     """
     import control
 

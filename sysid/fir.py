@@ -23,19 +23,60 @@ from sysid.timeseries import check_record
 
 
 def regressor(u: np.ndarray, taps: int) -> np.ndarray:
-    """Rows [u(n), u(n-1), ..., u(n-taps+1)] for n = taps-1 .. N-1."""
+    """Rows [u(n), u(n-1), ..., u(n-taps+1)] for n = taps-1 .. N-1.
+
+    Parameters
+    ----------
+    u : np.ndarray
+        Input record (N samples).
+    taps : int
+        Number of FIR taps L.
+
+    Returns
+    -------
+    np.ndarray
+        (N - L + 1, L) regressor matrix Phi (a strided view, not a copy).
+    """
     u = np.asarray(u, float)
     return np.lib.stride_tricks.sliding_window_view(u, taps)[:, ::-1]
 
 
 def fit_percent(y: np.ndarray, y_hat: np.ndarray) -> float:
-    """Output fit, 100 (1 - ||y - y_hat|| / ||y - mean y||) in percent."""
+    """Output fit, 100 (1 - ||y - y_hat|| / ||y - mean y||) in percent.
+
+    Parameters
+    ----------
+    y : np.ndarray
+        Measured output.
+    y_hat : np.ndarray
+        Predicted output, same length and unit.
+
+    Returns
+    -------
+    float
+        The fit in percent (100 is perfect; it can be negative).
+    """
     y = np.asarray(y, float)
     return float(100 * (1 - np.linalg.norm(y - y_hat) / np.linalg.norm(y - y.mean())))
 
 
 def tc_kernel(taps: int, c: float, lam: float) -> np.ndarray:
-    """TC (tuned/correlated) stable-spline prior covariance K_ij = c lambda^max(i,j)."""
+    """TC (tuned/correlated) stable-spline prior covariance K_ij = c lambda^max(i,j).
+
+    Parameters
+    ----------
+    taps : int
+        Number of FIR taps L.
+    c : float
+        Scale c (> 0), in the square of the tap unit.
+    lam : float
+        Decay lambda per tap, 0 < lambda < 1.
+
+    Returns
+    -------
+    np.ndarray
+        (L, L) covariance matrix K.
+    """
     i = np.arange(taps)
     return c * lam ** np.maximum.outer(i, i)
 
@@ -81,7 +122,32 @@ def _neg_log_marginal(theta, gram_u, phi_y_u, yy, n):
 
 
 def fit_fir(u: np.ndarray, y: np.ndarray, taps: int, regularized: bool = False) -> FirResult:
-    """Identify an FIR of ``taps`` taps from input ``u`` to output ``y`` (module docstring)."""
+    """Identify an FIR of ``taps`` taps from input ``u`` to output ``y`` (module docstring).
+
+    Parameters
+    ----------
+    u : np.ndarray
+        Input record.
+    y : np.ndarray
+        Output record, same length.
+    taps : int
+        Number of FIR taps L (the record needs at least 2 L samples).
+    regularized : bool, optional
+        TC-regularised least squares (hyper-parameters by marginal likelihood) instead of plain
+        least squares.
+
+    Returns
+    -------
+    FirResult
+        The taps (output unit per input unit; ``taps[0]`` multiplies u(n)) and, when
+        regularised, ``hyper``: ``kernel``, ``c``, ``lambda``, ``noise_variance``.
+
+    Raises
+    ------
+    InputError
+        If the record is unusable (:func:`sysid.timeseries.check_record`) or the regularised
+        solve fails.
+    """
     u, y = check_record(u, y, taps)
     phi = regressor(u, taps)
     target = y[taps - 1 :]
@@ -120,5 +186,27 @@ def fit_fir(u: np.ndarray, y: np.ndarray, taps: int, regularized: bool = False) 
 
 
 def identify_fir(u: np.ndarray, y: np.ndarray, taps: int, regularized: bool = False) -> np.ndarray:
-    """Return the FIR taps (taps[0] multiplies u(n)); TC-regularised when ``regularized``."""
+    """Return the FIR taps (taps[0] multiplies u(n)); TC-regularised when ``regularized``.
+
+    Parameters
+    ----------
+    u : np.ndarray
+        Input record.
+    y : np.ndarray
+        Output record, same length.
+    taps : int
+        Number of FIR taps.
+    regularized : bool, optional
+        TC-regularised least squares (see :func:`fit_fir`).
+
+    Returns
+    -------
+    np.ndarray
+        (taps,) FIR taps, output unit per input unit.
+
+    Raises
+    ------
+    InputError
+        As :func:`fit_fir`.
+    """
     return fit_fir(u, y, taps, regularized).taps

@@ -229,10 +229,22 @@ def read_measurement(path: str | os.PathLike, channels=None) -> Recording:
 
     Parameters
     ----------
-    path : path-like
-        ``.csv``, ``.mat``, ``.tdms``, ``.uff`` or ``.unv`` file.
+    path : str or os.PathLike
+        ``.csv``, ``.mat``, ``.tdms``, ``.uff`` or ``.unv`` file (format chosen by suffix).
     channels : list of str, optional
         Channels to read (default all); each must be in the file.
+
+    Returns
+    -------
+    Recording
+        The selected channels, with canonical units and a common sampling rate (Hz).
+
+    Raises
+    ------
+    InputError
+        If the suffix is unknown, the file is missing or unreadable, a channel is not in it,
+        the channels differ in length or rate, hold fewer than 2 finite samples, or have a unit
+        :func:`seatbase.units.canonical_unit` does not know.
     """
     name = str(path)
     suffix = Path(name).suffix.lower()
@@ -247,7 +259,23 @@ def read_measurement(path: str | os.PathLike, channels=None) -> Recording:
 
 
 def is_frf_file(path: str | os.PathLike) -> bool:
-    """True for a universal file whose datasets 58 are FRFs (function type 4)."""
+    """True for a universal file whose datasets 58 are FRFs (function type 4).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Any file; only an existing ``.uff`` or ``.unv`` file is opened.
+
+    Returns
+    -------
+    bool
+        Whether it holds at least one dataset 58 of function type 4.
+
+    Raises
+    ------
+    InputError
+        If a universal file cannot be read.
+    """
     if Path(str(path)).suffix.lower() not in (".uff", ".unv") or not Path(str(path)).is_file():
         return False
     return any(s.get("func_type") == UFF_FRF for s in _uff_sets(path))
@@ -258,6 +286,25 @@ def read_frf_uff58(path: str | os.PathLike, outputs=None) -> FrfFile:
 
     The output name is ID line 1, the input name ID line 2 (as ``write_frf_uff58`` writes
     them), the unit the ordinate axis label. All FRFs must share their frequency axis.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The ``.uff`` or ``.unv`` file.
+    outputs : list of str, optional
+        The FRFs (output names) to read, in this order; default all in the file.
+
+    Returns
+    -------
+    FrfFile
+        Frequencies (Hz), the complex FRFs (n_out, n_f), the input name, the output names and
+        their canonical units.
+
+    Raises
+    ------
+    InputError
+        If the file is unreadable, holds no FRF, lacks an asked output, has FRFs on different
+        frequency axes, non-finite values, or an unknown unit.
     """
     name = str(path)
     found = {}
@@ -292,6 +339,26 @@ def write_frf_uff58(path: str | os.PathLike, frequency_hz, h, input_name: str, o
 
     ID line 1 is the output name, ID line 2 the input name; the ordinate label is the unit of
     the FRF (``units[output]``); the abscissa is frequency in Hz (uneven spacing allowed).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The universal file to write.
+    frequency_hz : array_like
+        (n_f,) frequencies in Hz.
+    h : array_like
+        (n_out, n_f) complex FRFs (a single (n_f,) FRF is taken as one output).
+    input_name : str
+        The reference (input) channel's name.
+    outputs : sequence of str
+        The n_out output names.
+    units : dict or None, optional
+        Output name -> unit of its FRF (``""`` when not given).
+
+    Returns
+    -------
+    Path
+        The written file.
     """
     import pyuff
 

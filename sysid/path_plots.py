@@ -15,7 +15,20 @@ from sysid.paths import PathModel
 
 
 def path_bode_png(model: PathModel, title: str | None = None) -> bytes:
-    """Magnitude and unwrapped phase of a path's FIR taps, 0.5-100 Hz (or up to Nyquist)."""
+    """Magnitude and unwrapped phase of a path's FIR taps, 0.5-100 Hz (or up to Nyquist).
+
+    Parameters
+    ----------
+    model : PathModel
+        The identified path.
+    title : str or None, optional
+        Figure title; None: method, input -> output and the held-out fit (%).
+
+    Returns
+    -------
+    bytes
+        The PNG image.
+    """
     f = np.linspace(0.5, min(100.0, model.fs_hz / 2), 400)
     _, h = signal.freqz(model.taps, 1, worN=f, fs=model.fs_hz)
     fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)

@@ -41,19 +41,60 @@ PHASE_BAND_HZ = (1.0, 25.0)
 
 
 def thesis_secondary_path(fs_hz: float = FS_HZ):
-    """(b, a) of the ZOH-sampled S(s) = 1.2 157^2 / (s^2 + 2 0.2 157 s + 157^2)."""
+    """(b, a) of the ZOH-sampled S(s) = 1.2 157^2 / (s^2 + 2 0.2 157 s + 157^2).
+
+    Parameters
+    ----------
+    fs_hz : float, optional
+        Sampling rate in Hz.
+
+    Returns
+    -------
+    b, a : np.ndarray
+        Numerator and denominator of the discrete transfer function (command to m/s^2).
+    """
     wn = 157.0
     b, a, _ = signal.cont2discrete(([1.2 * wn**2], [1.0, 2 * 0.2 * wn, wn**2]), 1 / fs_hz, "zoh")
     return np.ravel(b), np.ravel(a)
 
 
 def misalignment_db(estimate: np.ndarray, truth: np.ndarray) -> float:
-    """10 log10(||s - s_hat||^2 / ||s||^2)."""
+    """10 log10(||s - s_hat||^2 / ||s||^2).
+
+    Parameters
+    ----------
+    estimate : np.ndarray
+        Estimated impulse response s_hat (taps).
+    truth : np.ndarray
+        True impulse response s, same length.
+
+    Returns
+    -------
+    float
+        The normalised misalignment in dB.
+    """
     return float(10 * np.log10(np.sum((estimate - truth) ** 2) / np.sum(truth**2)))
 
 
 def max_phase_error_deg(estimate, truth, fs_hz=FS_HZ, band_hz=PHASE_BAND_HZ) -> float:
-    """Largest |angle(S_hat / S)| in degrees over ``band_hz`` (0.25 Hz grid)."""
+    """Largest |angle(S_hat / S)| in degrees over ``band_hz`` (0.25 Hz grid).
+
+    Parameters
+    ----------
+    estimate : np.ndarray
+        Estimated FIR taps S_hat.
+    truth : np.ndarray
+        True FIR taps S.
+    fs_hz : float, optional
+        Sampling rate in Hz.
+    band_hz : tuple of float, optional
+        (low, high) band in Hz, both ends included.
+
+    Returns
+    -------
+    float
+        The largest phase error in degrees (0 to 180).
+    """
     f = np.arange(band_hz[0], band_hz[1] + 1e-9, 0.25)
     _, h_true = signal.freqz(truth, 1, worN=f, fs=fs_hz)
     _, h_est = signal.freqz(estimate, 1, worN=f, fs=fs_hz)
@@ -71,7 +112,14 @@ class Reproduction:
 
     @property
     def table(self) -> str:
-        """Plain-text table: ours beside the thesis's qualitative result."""
+        """Plain-text table: ours beside the thesis's qualitative result.
+
+        Returns
+        -------
+        str
+            One line per record: method, mode, misalignment (dB), largest phase error (deg) and the
+            thesis's words for it.
+        """
         thesis = {("lms", "offline"): "very close (Fig. 7.8/7.9)",
                   ("fblms", "offline"): "very close (Fig. 7.8/7.9)",
                   ("lms", "online"): "greatly corrupted (Fig. 7.10/7.11)",
@@ -88,7 +136,32 @@ def online_identification(
     seed: int = 0, duration_s: float = DURATION_S, tone_db: float = TONE_DB,
     mu_bar: float = MU_BAR, c: float = FBLMS_C, beta: float = FBLMS_BETA,
 ) -> Reproduction:
-    """Run the four identifications of section 7.6 and score them."""
+    """Run the four identifications of section 7.6 and score them.
+
+    LMS and FBLMS, off-line (d = S v) and on-line (d plus the 10 Hz tone), on the same data
+    (module docstring).
+
+    Parameters
+    ----------
+    seed : int, optional
+        Seed of the identification noise v and of the tone's phase.
+    duration_s : float, optional
+        Length of the data in s.
+    tone_db : float, optional
+        Power of the on-line tone above that of S v at the error sensor, in dB.
+    mu_bar : float, optional
+        Normalised LMS step (FBLMS uses mu0 = 2 mu_bar).
+    c : float, optional
+        FBLMS weight of the smoothed error power in its per-bin normalisation.
+    beta : float, optional
+        FBLMS smoothing factor of the power estimates (0 < beta < 1).
+
+    Returns
+    -------
+    Reproduction
+        The records (misalignment in dB, largest phase error in deg over 1-25 Hz), the true
+        256-tap response, the four estimates and the settings.
+    """
     b, a = thesis_secondary_path()
     truth = signal.lfilter(b, a, np.r_[1.0, np.zeros(TAPS - 1)])
     n = round(duration_s * FS_HZ)
@@ -120,7 +193,18 @@ def online_identification(
 
 
 def online_identification_plot(result: Reproduction) -> bytes:
-    """PNG: magnitude and phase of S and the four estimates (Figures 7.9 and 7.11)."""
+    """PNG: magnitude and phase of S and the four estimates (Figures 7.9 and 7.11).
+
+    Parameters
+    ----------
+    result : Reproduction
+        The result of :func:`online_identification`.
+
+    Returns
+    -------
+    bytes
+        The PNG image, off-line on the left, on-line on the right, 0.5-100 Hz.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -26,7 +26,27 @@ SECONDARY = ([1.2 * 157.0**2], [1.0, 2 * 0.2 * 157.0, 157.0**2])
 
 
 def seat_response(base_accel: np.ndarray, u: np.ndarray, fs_hz: float, seed: int) -> np.ndarray:
-    """Seat-pan acceleration of the stand-in (m/s^2) with 30 dB SNR sensor noise."""
+    """Seat-pan acceleration of the stand-in (m/s^2) with 30 dB SNR sensor noise.
+
+    seat_pan = P(s) base_accel + S(s) u (module docstring) plus white noise of r.m.s.
+    ``NOISE_FRACTION`` times that of the clean output.
+
+    Parameters
+    ----------
+    base_accel : np.ndarray
+        (n,) base acceleration in m/s^2.
+    u : np.ndarray
+        (n,) actuator command (dimensionless), same length.
+    fs_hz : float
+        Sampling rate in Hz.
+    seed : int
+        Seed of the sensor noise.
+
+    Returns
+    -------
+    np.ndarray
+        (n,) seat-pan acceleration in m/s^2.
+    """
     t = np.arange(base_accel.size) / fs_hz
     y = np.zeros_like(t)
     for (num, den), x in ((PRIMARY, base_accel), (SECONDARY, u)):
@@ -37,7 +57,23 @@ def seat_response(base_accel: np.ndarray, u: np.ndarray, fs_hz: float, seed: int
 
 
 def make_recordings(out_dir: str, seed: int = 0) -> list[str]:
-    """Write the three example recordings into ``out_dir``; return their paths."""
+    """Write the three example recordings into ``out_dir``; return their paths.
+
+    A 20 s white command, a 20 s excitation C and a 24 s excitation A (2-12 Hz), each with the
+    stand-in's seat-pan response, sampled at :data:`FS_HZ`.
+
+    Parameters
+    ----------
+    out_dir : str
+        The folder to write into.
+    seed : int, optional
+        Seed of the excitations and sensor noise.
+
+    Returns
+    -------
+    list of str
+        The paths of the written CSV recordings.
+    """
     paths = []
     white = excitation.white_noise(1.0, 20.0, FS_HZ, seed=seed).channels["u"]
     seat = seat_response(np.zeros_like(white), white, FS_HZ, seed + 1)

@@ -46,7 +46,23 @@ class Recording:
     path: str = ""
 
     def channel(self, name: str) -> np.ndarray:
-        """Return one channel; an unknown name is an InputError listing the known ones."""
+        """Return one channel; an unknown name is an InputError listing the known ones.
+
+        Parameters
+        ----------
+        name : str
+            The channel's column name.
+
+        Returns
+        -------
+        np.ndarray
+            (n,) samples, in the channel's unit (``units[name]``).
+
+        Raises
+        ------
+        InputError
+            If the recording has no such channel.
+        """
         if name not in self.channels:
             known = ", ".join(self.channels) or "none"
             raise InputError(f"{self.path}: channel {name!r} is not in the file (has: {known})")
@@ -68,7 +84,27 @@ def _parse_units(line: str, path: str) -> dict[str, str]:
 
 
 def read_recording(path: str | os.PathLike) -> Recording:
-    """Read a recording CSV (format in the module docstring); every problem is an InputError."""
+    """Read a recording CSV (format in the module docstring); every problem is an InputError.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file.
+
+    Returns
+    -------
+    Recording
+        Time (s), sampling rate (Hz, from the whole span, 9 significant digits), channels and
+        units.
+
+    Raises
+    ------
+    InputError
+        If the file is unreadable, has a comment other than a first ``# units:`` line, lacks or
+        repeats a column (``time_s`` included), has fewer than 2 samples, a ragged row, a
+        non-number, NaN or infinity, a time that does not increase, non-uniform sampling (a step
+        more than 0.1 % off the median) or no channel besides ``time_s``.
+    """
     name = str(path)
     text = read_text(path)
     lines = text.splitlines()
@@ -144,7 +180,31 @@ def write_recording(
     """Write channels sampled at ``fs_hz`` as a recording CSV (atomic), ``digits`` significant.
 
     ``time_s`` = n / fs_hz is added as the first column; ``units`` goes to the ``# units:``
-    header. Raises InputError for unequal lengths, non-finite values or bad names.
+    header.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV to write.
+    fs_hz : float
+        Sampling rate in Hz (positive).
+    channels : dict of str to np.ndarray
+        Channel name -> samples (equal lengths, at least 2, finite).
+    units : dict of str to str or None, optional
+        Channel name -> unit for the header (``time_s`` is always ``s``).
+    digits : int, optional
+        Significant digits of the channel values (time has 10).
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Raises
+    ------
+    InputError
+        For a non-positive rate, no channels, a bad name (``time_s``, empty, or holding one of
+        ``,#=`` or a newline), unequal or too short lengths, or non-finite values.
     """
     if not (np.isfinite(fs_hz) and fs_hz > 0):
         raise InputError(f"sampling rate must be positive, got {fs_hz}")
@@ -172,8 +232,28 @@ def write_recording(
 
 
 def check_record(u, y, taps: int) -> tuple[np.ndarray, np.ndarray]:
-    """Input and output of an identification as contiguous float arrays; InputError if they
-    differ in length, hold NaN or infinity, or are shorter than twice ``taps``."""
+    """Input and output of an identification as contiguous float arrays.
+
+    Parameters
+    ----------
+    u : array_like
+        Input record (flattened).
+    y : array_like
+        Output record (flattened), same length.
+    taps : int
+        Number of FIR taps the record is for (at least 1).
+
+    Returns
+    -------
+    u, y : np.ndarray
+        The two records as contiguous float64 arrays.
+
+    Raises
+    ------
+    InputError
+        If they differ in length, ``taps`` < 1, they are shorter than twice ``taps``, or they
+        hold NaN or infinity.
+    """
     u = np.ascontiguousarray(np.asarray(u, float).ravel())
     y = np.ascontiguousarray(np.asarray(y, float).ravel())
     if u.size != y.size:

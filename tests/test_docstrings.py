@@ -29,6 +29,14 @@ NUMPYDOC_MODULES = (
     "seatbase/kernel_cache.py",
     "seatbase/shipped.py",
     "seatbase/units.py",
+    "sysid/check.py",
+    "sysid/convert.py",
+    "sysid/fir.py",
+    "sysid/lab_files.py",
+    "sysid/path_plots.py",
+    "sysid/reproduce.py",
+    "sysid/standin.py",
+    "sysid/timeseries.py",
 )
 
 PARAMETER_SECTIONS = ("Parameters", "Other Parameters")
