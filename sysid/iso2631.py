@@ -61,16 +61,44 @@ SENSOR_AXIS_WEIGHTINGS = (("_pitch", "We"), ("_roll", "We"), ("_yaw", "We"),
 
 
 def check_name(name) -> dict[str, float]:
-    """The corner values of weighting ``name``; one-line InputError for an unknown name."""
+    """The corner values of weighting ``name``; one-line InputError for an unknown name.
+
+    Parameters
+    ----------
+    name : str
+        Weighting name, one of :data:`WEIGHTINGS` (``Wk``, ``Wd``, ``We``, ``Wc``, ``Wf``).
+
+    Returns
+    -------
+    dict of str to float
+        f1 ... f6 (Hz, ``inf`` where a section is absent), q4, q5, q6.
+
+    Raises
+    ------
+    InputError
+        If ``name`` is unknown.
+    """
     if name not in WEIGHTINGS:
         raise InputError(f"weighting: unknown name {name!r} (known: {', '.join(WEIGHTINGS)})")
     return WEIGHTINGS[name]
 
 
 def sensor_weighting(sensor_name: str) -> str:
-    """The ISO 2631-1 weighting of sensor ``sensor_name`` by its axis suffix
-    (:data:`SENSOR_AXIS_WEIGHTINGS`): "We" for ``*_pitch`` (rad/s^2), "Wd" for
-    ``*_fore_aft``, "Wk" for any other (vertical, m/s^2)."""
+    """The ISO 2631-1 weighting of sensor ``sensor_name`` by its axis suffix.
+
+    Suffixes in :data:`SENSOR_AXIS_WEIGHTINGS`: "We" for ``*_pitch``, ``*_roll``, ``*_yaw``
+    (rad/s^2), "Wd" for ``*_fore_aft`` and ``*_lateral``, "Wk" for any other (vertical, m/s^2).
+
+    Parameters
+    ----------
+    sensor_name : str
+        The sensor's name.
+
+    Returns
+    -------
+    str
+        The weighting's name.
+    """
     for suffix, name in SENSOR_AXIS_WEIGHTINGS:
         if sensor_name.endswith(suffix):
             return name
@@ -108,7 +136,23 @@ def _sections(name: str, fs_hz: float | None) -> list[tuple[np.ndarray, np.ndarr
 
 
 def analog_tf(name: str) -> tuple[np.ndarray, np.ndarray]:
-    """The analog weighting as one transfer function (num, den), polynomials in s (rad/s)."""
+    """The analog weighting as one transfer function (num, den), polynomials in s (rad/s).
+
+    Parameters
+    ----------
+    name : str
+        Weighting name, one of :data:`WEIGHTINGS` (``Wk``, ``Wd``, ``We``, ``Wc``, ``Wf``).
+
+    Returns
+    -------
+    num, den : np.ndarray
+        Coefficients in decreasing powers of s (the product of the sections, K = 1).
+
+    Raises
+    ------
+    InputError
+        If ``name`` is unknown.
+    """
     num, den = np.array([1.0]), np.array([1.0])
     for b, a in _sections(name, None):
         num, den = np.polymul(num, b), np.polymul(den, a)
@@ -123,7 +167,25 @@ def _frequencies(frequency_hz) -> np.ndarray:
 
 
 def analog_response(name: str, frequency_hz) -> np.ndarray:
-    """Complex analog response of weighting ``name`` at ``frequency_hz``."""
+    """Complex analog response of weighting ``name`` at ``frequency_hz``.
+
+    Parameters
+    ----------
+    name : str
+        Weighting name, one of :data:`WEIGHTINGS` (``Wk``, ``Wd``, ``We``, ``Wc``, ``Wf``).
+    frequency_hz : array_like
+        Frequencies in Hz (finite, >= 0).
+
+    Returns
+    -------
+    np.ndarray
+        Complex W(j 2 pi f), the shape of ``frequency_hz``.
+
+    Raises
+    ------
+    InputError
+        If ``name`` is unknown or a frequency is negative or not finite.
+    """
     s = 2j * np.pi * _frequencies(frequency_hz)
     h = np.ones_like(s)
     for b, a in _sections(name, None):
@@ -132,12 +194,51 @@ def analog_response(name: str, frequency_hz) -> np.ndarray:
 
 
 def weighting_gain(name: str, frequency_hz) -> np.ndarray:
-    """|W(f)| of weighting ``name`` (analog, the standard's definition) at ``frequency_hz``."""
+    """|W(f)| of weighting ``name`` (analog, the standard's definition) at ``frequency_hz``.
+
+    Parameters
+    ----------
+    name : str
+        Weighting name, one of :data:`WEIGHTINGS` (``Wk``, ``Wd``, ``We``, ``Wc``, ``Wf``).
+    frequency_hz : array_like
+        Frequencies in Hz (finite, >= 0).
+
+    Returns
+    -------
+    np.ndarray
+        The gain (dimensionless), the shape of ``frequency_hz``.
+
+    Raises
+    ------
+    InputError
+        If ``name`` is unknown or a frequency is negative or not finite.
+    """
     return np.abs(analog_response(name, frequency_hz))
 
 
 def sos(name: str, fs_hz: float) -> np.ndarray:
-    """The digital weighting at ``fs_hz`` as second-order sections (scipy ``sos`` layout)."""
+    """The digital weighting at ``fs_hz`` as second-order sections (scipy ``sos`` layout).
+
+    Bilinear transform of each section with pre-warped corners (module docstring); cached,
+    a copy is returned.
+
+    Parameters
+    ----------
+    name : str
+        Weighting name, one of :data:`WEIGHTINGS` (``Wk``, ``Wd``, ``We``, ``Wc``, ``Wf``).
+    fs_hz : float
+        Sampling rate in Hz (above twice the weighting's band limit f2).
+
+    Returns
+    -------
+    np.ndarray
+        (n_sections, 6) rows [b0, b1, b2, 1, a1, a2].
+
+    Raises
+    ------
+    InputError
+        If ``name`` is unknown or ``fs_hz`` is not above twice f2.
+    """
     return _sos(name, float(fs_hz)).copy()
 
 
@@ -157,15 +258,56 @@ def _sos(name: str, fs_hz: float) -> np.ndarray:
 
 
 def digital_response(name: str, fs_hz: float, frequency_hz) -> np.ndarray:
-    """Complex response of the digital weighting at ``fs_hz`` at ``frequency_hz``."""
+    """Complex response of the digital weighting at ``fs_hz`` at ``frequency_hz``.
+
+    Parameters
+    ----------
+    name : str
+        Weighting name, one of :data:`WEIGHTINGS` (``Wk``, ``Wd``, ``We``, ``Wc``, ``Wf``).
+    fs_hz : float
+        Sampling rate in Hz (above twice the weighting's band limit f2).
+    frequency_hz : array_like
+        Frequencies in Hz (finite, >= 0).
+
+    Returns
+    -------
+    np.ndarray
+        (n,) complex response at the (at least 1-D) frequencies.
+
+    Raises
+    ------
+    InputError
+        If ``name`` is unknown, ``fs_hz`` too low or a frequency negative or not finite.
+    """
     f = np.atleast_1d(_frequencies(frequency_hz))
     _, h = scipy.signal.sosfreqz(sos(name, fs_hz), worN=f, fs=fs_hz)
     return h
 
 
 def digital_error(name: str, fs_hz: float, band_hz: tuple[float, float] = ERROR_BAND_HZ) -> float:
-    """Largest relative magnitude error of the digital weighting against the analog one over
-    ``band_hz`` (200 log-spaced frequencies)."""
+    """Largest relative magnitude error of the digital weighting against the analog one.
+
+    Over ``band_hz``, on 200 log-spaced frequencies.
+
+    Parameters
+    ----------
+    name : str
+        Weighting name, one of :data:`WEIGHTINGS` (``Wk``, ``Wd``, ``We``, ``Wc``, ``Wf``).
+    fs_hz : float
+        Sampling rate in Hz (above twice the weighting's band limit f2).
+    band_hz : tuple of float, optional
+        (low, high) band in Hz, default :data:`ERROR_BAND_HZ` (0.5-80 Hz).
+
+    Returns
+    -------
+    float
+        max | |H_digital| - |H_analog| | / |H_analog| (a fraction).
+
+    Raises
+    ------
+    InputError
+        If ``name`` is unknown or ``fs_hz`` too low.
+    """
     f = np.geomspace(band_hz[0], band_hz[1], 200)
     analog = weighting_gain(name, f)
     return float(np.max(np.abs(np.abs(digital_response(name, fs_hz, f)) - analog) / analog))
@@ -181,13 +323,54 @@ def _signal(signal, where: str) -> np.ndarray:
 
 
 def weight(signal, fs_hz: float, name: str) -> np.ndarray:
-    """The frequency-weighted acceleration a_w (m/s^2) of ``signal`` (m/s^2, sampled at
-    ``fs_hz``), filtered from rest by the digital weighting ``name``."""
+    """The frequency-weighted acceleration a_w of ``signal``, filtered from rest.
+
+    Parameters
+    ----------
+    signal : array_like
+        1-D acceleration (m/s^2, or rad/s^2 for We), sampled at ``fs_hz``.
+    fs_hz : float
+        Sampling rate in Hz (above twice the weighting's band limit f2).
+    name : str
+        Weighting name, one of :data:`WEIGHTINGS` (``Wk``, ``Wd``, ``We``, ``Wc``, ``Wf``).
+
+    Returns
+    -------
+    np.ndarray
+        a_w, the same length and unit as ``signal``.
+
+    Raises
+    ------
+    InputError
+        If ``signal`` is not 1-D or not finite, ``name`` unknown or ``fs_hz`` too low.
+    """
     return scipy.signal.sosfilt(sos(name, fs_hz), _signal(signal, "weight"))
 
 
 def weighted_rms(signal, fs_hz: float, name: str | None = "Wk") -> float:
-    """r.m.s. (m/s^2) of ``signal`` weighted by ``name`` (None: ``signal`` is already a_w)."""
+    """r.m.s. (m/s^2) of ``signal`` weighted by ``name`` (None: ``signal`` is already a_w).
+
+    sqrt(mean(a_w^2)).
+
+    Parameters
+    ----------
+    signal : array_like
+        1-D acceleration (m/s^2), sampled at ``fs_hz``.
+    fs_hz : float
+        Sampling rate in Hz (unused when ``name`` is None).
+    name : str or None, optional
+        The weighting (default Wk); None: no weighting.
+
+    Returns
+    -------
+    float
+        The weighted r.m.s. in m/s^2.
+
+    Raises
+    ------
+    InputError
+        If ``signal`` is empty, not 1-D or not finite, ``name`` unknown or ``fs_hz`` too low.
+    """
     a = _signal(signal, "weighted_rms") if name is None else weight(signal, fs_hz, name)
     if a.size == 0:
         raise InputError("weighted_rms: empty signal")
@@ -195,8 +378,29 @@ def weighted_rms(signal, fs_hz: float, name: str | None = "Wk") -> float:
 
 
 def vdv(signal, fs_hz: float, name: str | None = "Wk") -> float:
-    """Vibration dose value (integral of a_w^4 dt)^(1/4) in m/s^1.75 (rectangle rule) of
-    ``signal`` weighted by ``name`` (None: ``signal`` is already a_w)."""
+    """Vibration dose value (integral of a_w^4 dt)^(1/4) in m/s^1.75 (rectangle rule).
+
+    Of ``signal`` weighted by ``name`` (None: ``signal`` is already a_w).
+
+    Parameters
+    ----------
+    signal : array_like
+        1-D acceleration (m/s^2), sampled at ``fs_hz``.
+    fs_hz : float
+        Sampling rate in Hz (positive).
+    name : str or None, optional
+        The weighting (default Wk); None: no weighting.
+
+    Returns
+    -------
+    float
+        The VDV in m/s^1.75.
+
+    Raises
+    ------
+    InputError
+        If ``fs_hz`` is not positive, ``signal`` not 1-D or not finite, or ``name`` unknown.
+    """
     if not (math.isfinite(fs_hz) and fs_hz > 0):
         raise InputError(f"vdv: fs_hz must be > 0, got {fs_hz}")
     a = _signal(signal, "vdv") if name is None else weight(signal, fs_hz, name)

@@ -88,7 +88,20 @@ def _check(records, taps: int) -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 def mimo_regressor(u: np.ndarray, taps: int) -> np.ndarray:
-    """Rows [u_0(n) .. u_0(n-L+1), u_1(n) ..] for n = taps-1 .. N-1 of a (N, n_in) input."""
+    """Rows [u_0(n) .. u_0(n-L+1), u_1(n) ..] for n = taps-1 .. N-1 of a (N, n_in) input.
+
+    Parameters
+    ----------
+    u : np.ndarray
+        (N, n_in) inputs.
+    taps : int
+        FIR length L (samples).
+
+    Returns
+    -------
+    np.ndarray
+        (N - L + 1, n_in L) regressor matrix.
+    """
     return np.hstack([regressor(u[:, j], taps) for j in range(u.shape[1])])
 
 
@@ -105,7 +118,19 @@ def _normal_equations(records, taps: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def condition_number(gram: np.ndarray) -> float:
-    """Condition number of the Gram matrix scaled to unit diagonal (inf when singular)."""
+    """Condition number of the Gram matrix scaled to unit diagonal (inf when singular).
+
+    Parameters
+    ----------
+    gram : np.ndarray
+        Symmetric Gram matrix Phi^T Phi.
+
+    Returns
+    -------
+    float
+        Largest over smallest eigenvalue of D^-1 G D^-1 (D = sqrt(diag G)); inf when a diagonal
+        entry is zero (a silent input) or the matrix is singular.
+    """
     d = np.sqrt(np.diag(gram))
     if not np.all(d > 0):
         return math.inf
@@ -120,15 +145,25 @@ def identify_mimo_fir(records, taps: int, max_condition: float = MAX_CONDITION):
     ----------
     records : sequence of (u, y)
         Inputs (n, n_in) and outputs (n, n_out) of each record, in their units; all records
-        with the same channel counts.
+        with the same channel counts (a 1-D array is one channel).
     taps : int
-        FIR length L (samples).
-    max_condition : float
+        FIR length L (samples); each record needs at least 2 L samples.
+    max_condition : float, optional
         Largest condition number of the scaled Gram matrix accepted.
 
     Returns
     -------
-    (taps (n_out, n_in, L), condition number)
+    taps : np.ndarray
+        (n_out, n_in, L) FIR taps, output unit per input unit.
+    condition : float
+        The condition number of the scaled Gram matrix.
+
+    Raises
+    ------
+    InputError
+        If ``taps`` is not an integer >= 1, no record is given, a record's shapes or channel
+        counts disagree, it is too short or not finite, or the problem is ill-conditioned
+        (correlated or silent inputs).
     """
     records = _check(records, taps)
     gram, cross = _normal_equations(records, taps)
@@ -145,8 +180,20 @@ def identify_mimo_fir(records, taps: int, max_condition: float = MAX_CONDITION):
 
 
 def mimo_filter(taps: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Outputs (n, n_out) of the MIMO FIR ``taps`` (n_out, n_in, L) for inputs (n, n_in),
-    from rest."""
+    """Outputs of the MIMO FIR ``taps`` for inputs ``u``, from rest.
+
+    Parameters
+    ----------
+    taps : np.ndarray
+        (n_out, n_in, L) FIR taps.
+    u : np.ndarray
+        (n, n_in) inputs.
+
+    Returns
+    -------
+    np.ndarray
+        (n, n_out) outputs.
+    """
     u = np.asarray(u, dtype=float)
     n = u.shape[0]
     return np.stack([sum(np.convolve(u[:, j], taps[i, j])[:n] for j in range(taps.shape[1]))
@@ -155,9 +202,35 @@ def mimo_filter(taps: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 def identify_mimo_path(recordings, inputs, outputs, taps: int,
                        max_condition: float = MAX_CONDITION) -> MimoPath:
-    """A :class:`MimoPath` from one or more :class:`sysid.timeseries.Recording` holding every
-    channel of ``inputs`` and ``outputs``; the first 70 % of each record identifies, the last
-    30 % gives the held-out fit per output."""
+    """A :class:`MimoPath` from one or more recordings holding every channel of the path.
+
+    The first 70 % of each record identifies, the last 30 % gives the held-out fit per output.
+
+    Parameters
+    ----------
+    recordings : sequence of Recording
+        The :class:`sysid.timeseries.Recording` objects, all at one sampling rate.
+    inputs : sequence of str
+        Input channel names.
+    outputs : sequence of str
+        Output channel names (distinct from the inputs).
+    taps : int
+        FIR length L (samples).
+    max_condition : float, optional
+        Largest condition number accepted (see :func:`identify_mimo_fir`).
+
+    Returns
+    -------
+    MimoPath
+        Taps (n_out, n_in, L), held-out fit per output (%), condition number, units of the
+        first recording, and the recordings' paths.
+
+    Raises
+    ------
+    InputError
+        If the channels are not distinct, a recording lacks one or has another rate, or the
+        identification refuses the records (:func:`identify_mimo_fir`).
+    """
     inputs, outputs = tuple(inputs), tuple(outputs)
     if len(inputs) < 1 or len(outputs) < 1 or len(set(inputs) | set(outputs)) != len(
             inputs) + len(outputs):
@@ -191,7 +264,25 @@ def identify_mimo_path(recordings, inputs, outputs, taps: int,
 
 
 def save_mimo_path(path: str | os.PathLike, model: MimoPath) -> Path:
-    """Write ``model`` as a MIMO PATH.json (atomic; each recording hashed into ``data``)."""
+    """Write ``model`` as a MIMO PATH.json (atomic; each recording hashed into ``data``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The PATH.json to write.
+    model : MimoPath
+        The path model.
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Raises
+    ------
+    InputError
+        If the taps are not a finite (n_out, n_in, L) array.
+    """
     taps = np.asarray(model.taps, dtype=float)
     if taps.ndim != 3 or not np.all(np.isfinite(taps)):
         raise InputError(f"{path}: MIMO taps must be a finite (n_out, n_in, L) array")
@@ -207,7 +298,24 @@ def save_mimo_path(path: str | os.PathLike, model: MimoPath) -> Path:
 
 
 def load_mimo_path(path: str | os.PathLike) -> MimoPath:
-    """Read a MIMO PATH.json; any problem is a one-line InputError naming the file."""
+    """Read a MIMO PATH.json; any problem is a one-line InputError naming the file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The PATH.json (``kind`` ``"mimo-fir"``).
+
+    Returns
+    -------
+    MimoPath
+        The path model.
+
+    Raises
+    ------
+    InputError
+        If the file is unreadable, not of kind ``mimo-fir``, lacks a key, has taps that are not
+        finite or not of shape (outputs, inputs, L), or a non-positive ``fs_hz``.
+    """
     payload = read_json(path)
     if not isinstance(payload, dict) or payload.get("kind") != KIND:
         raise InputError(f"{path}: not a MIMO PATH.json (kind {KIND!r})")
