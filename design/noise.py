@@ -16,7 +16,21 @@ from seatbase.kernel_cache import cached_kernel
 
 @cached_kernel()
 def next_uniform(state, i):
-    """Advance the xorshift64* generator kept in state[i], state[i+1]; return u in [0, 1)."""
+    """Advance the xorshift64* generator kept in state[i], state[i+1]; return u in [0, 1).
+
+    Parameters
+    ----------
+    state : np.ndarray
+        Flat float64 state array; ``state[i]`` and ``state[i + 1]`` hold the high and low 32
+        bits of the generator (updated in place).
+    i : int
+        Index of the high word.
+
+    Returns
+    -------
+    float
+        A uniform number in [0, 1) (53 bits of the scrambled state).
+    """
     s = (np.uint64(state[i]) << np.uint64(32)) | np.uint64(state[i + 1])
     s ^= s >> np.uint64(12)
     s ^= s << np.uint64(25)
@@ -29,8 +43,23 @@ def next_uniform(state, i):
 
 @cached_kernel()
 def gaussian_pair(state, i):
-    """Two independent standard normals (Marsaglia's polar method) from the xorshift64* kept in
-    state[i:i+2] (no sine or cosine: half the cost of Box-Muller)."""
+    """Two independent standard normals (Marsaglia's polar method).
+
+    Drawn from the xorshift64* kept in state[i:i+2] (no sine or cosine: half the cost of
+    Box-Muller).
+
+    Parameters
+    ----------
+    state : np.ndarray
+        Flat float64 state array holding the generator at ``i`` (updated in place).
+    i : int
+        Index of the generator's high word.
+
+    Returns
+    -------
+    tuple of float
+        Two independent N(0, 1) samples.
+    """
     while True:
         x = 2.0 * next_uniform(state, i) - 1.0
         y = 2.0 * next_uniform(state, i) - 1.0

@@ -67,12 +67,39 @@ class DrivePower:
                              f"{self.regeneration!r}")
 
     def as_dict(self) -> dict:
-        """The parameters as a plain dict (for records)."""
+        """The parameters as a plain dict (for records).
+
+        Returns
+        -------
+        dict
+            :data:`POWER_KEYS` -> value.
+        """
         return {key: getattr(self, key) for key in POWER_KEYS}
 
 
 def drive_power(table: dict, where: str = "[power]") -> DrivePower:
-    """A :class:`DrivePower` from a TOML table with exactly :data:`POWER_KEYS`."""
+    """A :class:`DrivePower` from a TOML table with exactly :data:`POWER_KEYS`.
+
+    Parameters
+    ----------
+    table : dict
+        The ``[power]`` table: ``force_constant_n_per_a`` (N/A r.m.s.),
+        ``winding_resistance_ohm`` (ohm), ``drive_quiescent_w`` (W), ``drive_loss_v`` (V) and
+        ``regeneration`` (bool).
+    where : str, optional
+        The table's name for the error messages.
+
+    Returns
+    -------
+    DrivePower
+        The validated parameters.
+
+    Raises
+    ------
+    InputError
+        If ``table`` is not a table, misses or adds a key, has a value that is not a number,
+        or a value out of range (K_f <= 0, a negative loss, a non-boolean regeneration).
+    """
     if not isinstance(table, dict):
         raise InputError(f"{where}: must be a table")
     missing = [k for k in POWER_KEYS if k not in table]
@@ -104,18 +131,47 @@ def _channels(force_n, velocity_m_s) -> tuple[np.ndarray, np.ndarray]:
 
 
 def current_a(force_n, params: DrivePower) -> np.ndarray:
-    """Each actuator's current |F| / K_f (A r.m.s.), the shape of ``force_n``."""
+    """Each actuator's current |F| / K_f (A r.m.s.), the shape of ``force_n``.
+
+    Parameters
+    ----------
+    force_n : array_like
+        Actuator force in N, any shape.
+    params : DrivePower
+        The drive's parameters.
+
+    Returns
+    -------
+    np.ndarray
+        Current in A r.m.s.
+    """
     return np.abs(np.asarray(force_n, dtype=float)) / params.force_constant_n_per_a
 
 
 def electrical_power_w(force_n, velocity_m_s, params: DrivePower) -> np.ndarray:
     """Electrical power at the supply (W), summed over the actuators: (n,).
 
+    P_el = max(P_mech + P_cu, 0) + P_q + V_d |i| per actuator without regeneration, no max
+    with it (module docstring).
+
     Parameters
     ----------
-    force_n : (n,) or (n, channels) force of each actuator (N).
-    velocity_m_s : the same shape: each actuator's stroke velocity (m/s).
-    params : the drive's :class:`DrivePower`.
+    force_n : array_like
+        (n,) or (n, channels) force of each actuator (N).
+    velocity_m_s : array_like
+        The same shape: each actuator's stroke velocity (m/s).
+    params : DrivePower
+        The drive's parameters.
+
+    Returns
+    -------
+    np.ndarray
+        (n,) electrical power in W.
+
+    Raises
+    ------
+    InputError
+        If the shapes differ or are not (n,) or (n, channels), or a value is not finite.
     """
     force, velocity = _channels(force_n, velocity_m_s)
     i = current_a(force, params)
@@ -126,20 +182,61 @@ def electrical_power_w(force_n, velocity_m_s, params: DrivePower) -> np.ndarray:
 
 
 def idle_power_w(channels: int, params: DrivePower) -> float:
-    """The electrical power of ``channels`` drives at zero force (W): their quiescent loss."""
+    """The electrical power of ``channels`` drives at zero force (W): their quiescent loss.
+
+    Parameters
+    ----------
+    channels : int
+        Number of actuators (drives).
+    params : DrivePower
+        The drive's parameters.
+
+    Returns
+    -------
+    float
+        channels P_q in W.
+    """
     return float(channels) * params.drive_quiescent_w
 
 
 def actuator_probe(actuator_states) -> np.ndarray:
-    """The state indices the closed loop stores for ``Plant.actuator_states``: force and
-    velocity index of each actuator in turn, [f_0, v_0, f_1, v_1, ...]."""
+    """The state indices the closed loop stores for ``Plant.actuator_states``.
+
+    Force and velocity index of each actuator in turn, [f_0, v_0, f_1, v_1, ...].
+
+    Parameters
+    ----------
+    actuator_states : sequence of (int, int, float)
+        ``Plant.actuator_states``: per actuator the state index of its force, of its stroke
+        velocity, and its share of that force.
+
+    Returns
+    -------
+    np.ndarray
+        (2 channels,) int64 state indices.
+    """
     return np.array([i for force, velocity, _ in actuator_states for i in (force, velocity)],
                     dtype=np.int64)
 
 
 def actuator_signals(actuator_states, probed) -> tuple[np.ndarray, np.ndarray]:
-    """(force (n, channels) in N, stroke velocity (n, channels) in m/s) of each actuator from
-    the closed loop's ``probed`` (n, 2 channels) columns of :func:`actuator_probe`."""
+    """Force and stroke velocity of each actuator from the closed loop's probed states.
+
+    Parameters
+    ----------
+    actuator_states : sequence of (int, int, float)
+        ``Plant.actuator_states``: per actuator the state index of its force, of its stroke
+        velocity, and its share of that force.
+    probed : array_like
+        (n, 2 channels) columns of the states named by :func:`actuator_probe`.
+
+    Returns
+    -------
+    force : np.ndarray
+        (n, channels) force in N (the probed force times the actuator's share).
+    velocity : np.ndarray
+        (n, channels) stroke velocity in m/s.
+    """
     probed = np.asarray(probed, dtype=float)
     share = np.array([s for _, _, s in actuator_states], dtype=float)
     return probed[:, 0::2] * share, probed[:, 1::2]
@@ -149,8 +246,22 @@ def power_summary(power_w: np.ndarray, fs_hz: float, window: np.ndarray,
                   run: slice) -> dict:
     """Mean and peak power over the samples ``window`` (index array) and energy over ``run``.
 
-    Returns ``{"electrical_power_mean_w", "electrical_power_peak_w", "electrical_energy_j"}``:
-    W, W and J (the energy is the sum of power / fs over the run's samples).
+    Parameters
+    ----------
+    power_w : np.ndarray
+        (n,) electrical power in W.
+    fs_hz : float
+        Sampling rate in Hz.
+    window : np.ndarray
+        Indices of the samples of the assessment window.
+    run : slice
+        The samples of the run.
+
+    Returns
+    -------
+    dict
+        ``electrical_power_mean_w`` and ``electrical_power_peak_w`` (W; None for an empty
+        window) and ``electrical_energy_j`` (J: the sum of power / fs over the run's samples).
     """
     p = np.asarray(power_w, dtype=float)
     in_window = p[window]

@@ -79,7 +79,20 @@ class QuarterCar:
     tyre_stiffness_n_m: float
 
     def floor_response(self, frequency_hz) -> np.ndarray:
-        """Complex a_s / z_r (m/s^2 per m of road) at ``frequency_hz``."""
+        """Complex a_s / z_r (m/s^2 per m of road) at ``frequency_hz``.
+
+        The transfer function of the module docstring at s = j 2 pi f.
+
+        Parameters
+        ----------
+        frequency_hz : array_like
+            Temporal frequencies in Hz.
+
+        Returns
+        -------
+        np.ndarray
+            Complex response, the shape of ``frequency_hz``.
+        """
         s = 2j * np.pi * np.asarray(frequency_hz, dtype=float)
         ms, mu = self.sprung_mass_kg, self.unsprung_mass_kg
         ks, cs, kt = (self.suspension_stiffness_n_m, self.suspension_damping_n_s_m,
@@ -115,12 +128,27 @@ class HalfCar:
 
     @property
     def wheelbase_m(self) -> float:
+        """Distance between the axles (m).
+
+        Returns
+        -------
+        float
+            ``front_x_m - rear_x_m``.
+        """
         return self.front_x_m - self.rear_x_m
 
     def state_space(self) -> scipy.signal.StateSpace:
-        """States [z, theta, z_front axle, z_rear axle] and their rates; inputs the road under
-        the front and the rear tyre (m); outputs the seat's heave acceleration (m/s^2) and the
-        pitch acceleration (rad/s^2)."""
+        """The half-car's state-space model from the road under the two tyres to the seat's floor.
+
+        States [z, theta, z_front axle, z_rear axle] and their rates; inputs the road under the
+        front and the rear tyre (m); outputs the seat's heave acceleration (m/s^2) and the pitch
+        acceleration (rad/s^2).
+
+        Returns
+        -------
+        scipy.signal.StateSpace
+            The continuous 8-state, 2-input, 2-output model.
+        """
         mass = np.diag([self.sprung_mass_kg, self.pitch_inertia_kg_m2, *self.unsprung_mass_kg])
         # suspension deflections: z + x theta - z_axle at each axle
         links = np.array([[1.0, self.front_x_m, -1.0, 0.0], [1.0, self.rear_x_m, 0.0, -1.0]])
@@ -136,8 +164,19 @@ class HalfCar:
         return scipy.signal.StateSpace(a, b, seat @ a[4:], seat @ b[4:])
 
     def floor_response(self, frequency_hz) -> np.ndarray:
-        """Complex (n_f, 2 outputs [heave, pitch], 2 inputs [front, rear]) response of the
-        seat's floor to the road under each tyre (m/s^2 and rad/s^2 per m)."""
+        """Complex response of the seat's floor to the road under each tyre.
+
+        Parameters
+        ----------
+        frequency_hz : array_like
+            Temporal frequencies in Hz.
+
+        Returns
+        -------
+        np.ndarray
+            (n_f, 2 outputs [heave, pitch], 2 inputs [front, rear]) complex response, m/s^2 and
+            rad/s^2 per m of road.
+        """
         system = self.state_space()
         w = 2 * np.pi * np.atleast_1d(np.asarray(frequency_hz, dtype=float))
         out = np.empty((w.size, 2, 2), dtype=complex)
@@ -160,7 +199,23 @@ HEAVY_TRUCK_HALF = HalfCar(
 
 
 def check_class(road_class) -> str:
-    """The road class letter (A-H); one-line InputError otherwise."""
+    """The road class letter (A-H); one-line InputError otherwise.
+
+    Parameters
+    ----------
+    road_class : str
+        The class as given by the user.
+
+    Returns
+    -------
+    str
+        ``road_class`` itself.
+
+    Raises
+    ------
+    InputError
+        If it is not one of A-H.
+    """
     if road_class not in ROAD_CLASSES:
         raise InputError(f"road.class: must be one of {', '.join(ROAD_CLASSES)}, "
                          f"got {road_class!r}")
@@ -168,7 +223,27 @@ def check_class(road_class) -> str:
 
 
 def displacement_psd(road_class: str, n_cycles_per_m) -> np.ndarray:
-    """Gd(n) (m^3) of ``road_class`` at spatial frequencies ``n_cycles_per_m`` (> 0)."""
+    """Gd(n) (m^3) of ``road_class`` at spatial frequencies ``n_cycles_per_m`` (> 0).
+
+    Gd(n) = Gd(n0) (n / n0)^-2 with n0 = 0.1 cycles/m (no band limit applied here).
+
+    Parameters
+    ----------
+    road_class : str
+        ISO 8608 road class, a letter A-H.
+    n_cycles_per_m : array_like
+        Spatial frequencies in cycles/m (finite, > 0).
+
+    Returns
+    -------
+    np.ndarray
+        The displacement PSD in m^3, the shape of ``n_cycles_per_m``.
+
+    Raises
+    ------
+    InputError
+        If the class is unknown or a spatial frequency is not finite and positive.
+    """
     n = np.asarray(n_cycles_per_m, dtype=float)
     if not np.all(np.isfinite(n)) or np.any(n <= 0):
         raise InputError("n_cycles_per_m: spatial frequencies must be finite and > 0")
@@ -208,25 +283,109 @@ def _synthesise(lines: np.ndarray, n: int) -> np.ndarray:
 
 def profile(road_class: str, speed_m_s: float, duration_s: float, fs_hz: float,
             seed: int = 0) -> np.ndarray:
-    """Road elevation (m) under the tyre at t = k / fs for a run at ``speed_m_s`` (seeded)."""
+    """Road elevation (m) under the tyre at t = k / fs for a run at ``speed_m_s`` (seeded).
+
+    The sum of cosines of the module docstring, periodic in the run's length.
+
+    Parameters
+    ----------
+    road_class : str
+        ISO 8608 road class, a letter A-H.
+    speed_m_s : float
+        Vehicle speed in m/s (> 0).
+    duration_s : float
+        Length of the run in s (> 0; at least four samples).
+    fs_hz : float
+        Sampling rate in Hz (> 0).
+    seed : int, optional
+        Seed of the random phases (numpy ``default_rng``).
+
+    Returns
+    -------
+    np.ndarray
+        (round(duration_s fs_hz),) elevation in m.
+
+    Raises
+    ------
+    InputError
+        If the class is not A-H, a speed, duration or rate is not finite and positive, or the
+        run has fewer than four samples.
+    """
     _, lines, n = _lines(road_class, speed_m_s, duration_s, fs_hz, seed)
     return _synthesise(lines, n)
 
 
 def floor_acceleration(road_class: str, speed_m_s: float, duration_s: float, fs_hz: float,
                        seed: int = 0, vehicle: QuarterCar = HEAVY_TRUCK) -> np.ndarray:
-    """Cab-floor (sprung-mass) acceleration (m/s^2) at fs of ``vehicle`` driving the road
-    :func:`profile` of the same arguments (same seed, same phases)."""
+    """Cab-floor (sprung-mass) acceleration (m/s^2) at fs of a quarter-car on the road.
+
+    ``vehicle`` drives the road :func:`profile` of the same arguments (same seed, same
+    phases); each line goes through :meth:`QuarterCar.floor_response` (steady state).
+
+    Parameters
+    ----------
+    road_class : str
+        ISO 8608 road class, a letter A-H.
+    speed_m_s : float
+        Vehicle speed in m/s (> 0).
+    duration_s : float
+        Length of the run in s (> 0; at least four samples).
+    fs_hz : float
+        Sampling rate in Hz (> 0).
+    seed : int, optional
+        Seed of the random phases (numpy ``default_rng``).
+    vehicle : QuarterCar, optional
+        The vehicle (default the assumed :data:`HEAVY_TRUCK`).
+
+    Returns
+    -------
+    np.ndarray
+        (round(duration_s fs_hz),) floor acceleration in m/s^2.
+
+    Raises
+    ------
+    InputError
+        If the class is not A-H, a speed, duration or rate is not finite and positive, or the
+        run has fewer than four samples.
+    """
     f, lines, n = _lines(road_class, speed_m_s, duration_s, fs_hz, seed)
     return _synthesise(lines * vehicle.floor_response(f), n)
 
 
 def floor_motion(road_class: str, speed_m_s: float, duration_s: float, fs_hz: float,
                  seed: int = 0, vehicle: HalfCar = HEAVY_TRUCK_HALF) -> np.ndarray:
-    """(n, 2) cab-floor motion at the seat of the half-car ``vehicle`` on the road
-    :func:`profile` of the same arguments (same seed, same phases) under its front tyre, the
-    rear tyre on it ``wheelbase / speed`` later: column 0 the heave acceleration (m/s^2),
-    column 1 the pitch acceleration (rad/s^2, nose-up positive)."""
+    """(n, 2) cab-floor motion at the seat of the half-car ``vehicle``.
+
+    On the road :func:`profile` of the same arguments (same seed, same phases) under its front
+    tyre, the rear tyre on it ``wheelbase / speed`` later.
+
+    Parameters
+    ----------
+    road_class : str
+        ISO 8608 road class, a letter A-H.
+    speed_m_s : float
+        Vehicle speed in m/s (> 0).
+    duration_s : float
+        Length of the run in s (> 0; at least four samples).
+    fs_hz : float
+        Sampling rate in Hz (> 0).
+    seed : int, optional
+        Seed of the random phases (numpy ``default_rng``).
+    vehicle : HalfCar, optional
+        The vehicle (default the assumed :data:`HEAVY_TRUCK_HALF`).
+
+    Returns
+    -------
+    np.ndarray
+        (n, 2): column 0 the heave acceleration (m/s^2), column 1 the pitch acceleration
+        (rad/s^2, nose-up positive).
+
+    Raises
+    ------
+    InputError
+        If the class is not A-H, a speed, duration or rate is not finite and positive, or the
+        run has fewer than four samples.
+    """
     f, lines, n = _lines(road_class, speed_m_s, duration_s, fs_hz, seed)
     response = vehicle.floor_response(f)
     rear = lines * np.exp(-2j * np.pi * f * vehicle.wheelbase_m / speed_m_s)

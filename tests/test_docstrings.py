@@ -15,6 +15,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # One module a line, sorted: modules converted to numpydoc join the list.
 NUMPYDOC_MODULES = (
+    "design/metrics.py",
+    "design/noise.py",
+    "design/power.py",
+    "design/road.py",
     "fitting/__init__.py",
     "fitting/compare.py",
     "fitting/compiled.py",
