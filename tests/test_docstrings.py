@@ -17,6 +17,12 @@ ROOT = Path(__file__).resolve().parents[1]
 NUMPYDOC_MODULES = (
     "design/metrics.py",
     "design/noise.py",
+    "design/plants/__init__.py",
+    "design/plants/calibration.py",
+    "design/plants/identified.py",
+    "design/plants/plant_dispatch.py",
+    "design/plants/shaker_table.py",
+    "design/plants/thesis_sim.py",
     "design/power.py",
     "design/road.py",
     "fitting/__init__.py",

@@ -27,7 +27,25 @@ __all__ = ["COUNTER_NAMES", "PLANT_KINDS", "Occupant", "Plant", "PlantKind", "bo
 
 
 def resolve_plant(name_or_file: str) -> tuple[str, dict]:
-    """(plant kind, builder options) for a registered plant name or a PLANT.toml file."""
+    """(plant kind, builder options) for a registered plant name or a PLANT.toml file.
+
+    Parameters
+    ----------
+    name_or_file : str
+        A registered plant name (:data:`PLANT_KINDS`) or the path of a ``.toml`` file.
+
+    Returns
+    -------
+    kind : str
+        The plant kind (``identified`` for a PLANT.toml).
+    options : dict
+        Builder options: ``{}`` for a name, ``{"file": <absolute path>}`` for a file.
+
+    Raises
+    ------
+    InputError
+        If the name is not registered and is not a ``.toml`` path, or the file does not exist.
+    """
     if name_or_file in PLANT_KINDS:
         return name_or_file, {}
     if str(name_or_file).lower().endswith(".toml"):

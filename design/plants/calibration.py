@@ -18,6 +18,27 @@ def stepped_sine_transmissibility(plant: Plant, frequencies_hz, amplitude_m_s2: 
     """Stepped-sine |output / base| (or |output / force| with ``force``) per frequency.
 
     Each frequency is a fresh run of ``cycles_s`` seconds; the second half is fitted.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant to excite.
+    frequencies_hz : sequence of float
+        The sine frequencies in Hz.
+    amplitude_m_s2 : float
+        Sine amplitude: base acceleration in m/s^2, or the command (the plant's command unit,
+        N for the rig twin) with ``force``.
+    sensor : str, optional
+        The output sensor.
+    cycles_s : float, optional
+        Length of each run in s.
+    force : bool, optional
+        Drive the command instead of the base.
+
+    Returns
+    -------
+    np.ndarray
+        The amplitude ratio per frequency (sensor unit per input unit).
     """
     idx = plant.sensor_index(sensor)
     n = int(cycles_s * plant.fs_hz)
@@ -45,6 +66,19 @@ def calibration_report(config: dict | None = None) -> dict:
     0.05-5 g; the friction of the damper makes the resonance level-dependent); the checks use
     0.1 g. With the dummy: the seat-pan response to the actuator force (111.6 N per actuator,
     thesis 5.2.4) and the base-to-seat-pan transmissibility at 0.1 g.
+
+    Parameters
+    ----------
+    config : dict or None, optional
+        Rig parameters as read from ``rig_twin.toml``; None: the shipped file.
+
+    Returns
+    -------
+    dict
+        ``empty_seat`` (per level: ``base_g``, ``resonance_hz``, ``peak_transmissibility``),
+        the 0.1 g values, ``empty_ok`` (resonance 10-14 Hz, peak over 2), the dummy's first
+        resonances (Hz) and peak, ``dummy_ok`` (first resonance below 10 Hz), the thesis's
+        statements and the parameter file's name.
     """
     cfg = config or load_rig_parameters()
     freqs = np.arange(1.0, 25.01, 0.5)

@@ -45,7 +45,24 @@ PR_LP, PR_LS, PR_NOISE, PR_TAPS = 0, 1, 2, 3
 
 @cached_kernel()
 def identified_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
-    """Advance the identified plant one sample; ``outputs_out[0]`` = error at n+1."""
+    """Advance the identified plant one sample; ``outputs_out[0]`` = error at n+1.
+
+    error = P base + S_true command (the simulated taps, see the module docstring) plus white
+    noise of r.m.s. ``pparams[PR_NOISE]`` (m/s^2).
+
+    Parameters
+    ----------
+    pstate : np.ndarray
+        Flat float64 plant state (mutated in place).
+    pparams : np.ndarray
+        Flat float64 plant constants.
+    base_accel_m_s2 : float
+        Base acceleration of sample n (m/s^2), held over [n, n+1).
+    command : float
+        Command of sample n (the plant's command unit), held over [n, n+1).
+    outputs_out : np.ndarray
+        Receives the sensor values sampled at n+1.
+    """
     lp = int(pparams[PR_LP])
     ls = int(pparams[PR_LS])
     pos = int(pstate[ST_POS])
@@ -66,7 +83,18 @@ def identified_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
 
 
 def simulated_taps(taps: np.ndarray) -> np.ndarray:
-    """The taps the plant realises: ``[0, h0 + h1, h2, ...]`` (see the module docstring)."""
+    """The taps the plant realises: ``[0, h0 + h1, h2, ...]`` (see the module docstring).
+
+    Parameters
+    ----------
+    taps : np.ndarray
+        An identified path's FIR taps h (output unit per input unit).
+
+    Returns
+    -------
+    np.ndarray
+        (max(len(h), 2),) taps applied one sample late.
+    """
     h = np.asarray(taps, dtype=float)
     out = np.zeros(max(h.size, 2))
     out[1] = h[0] + (h[1] if h.size > 1 else 0.0)
@@ -86,7 +114,23 @@ def _path(raw: dict, key: str, folder: Path, where: str):
 
 
 def residual_rms(primary) -> float:
-    """R.m.s. of y - P base on P's own recording (InputError if it cannot be read)."""
+    """R.m.s. of y - P base on P's own recording (InputError if it cannot be read).
+
+    Parameters
+    ----------
+    primary : PathModel
+        The identified primary path (its ``data_path``, ``input``, ``output`` and ``taps``).
+
+    Returns
+    -------
+    float
+        The residual's r.m.s. in P's output unit (m/s^2).
+
+    Raises
+    ------
+    InputError
+        If the recording is not named, missing or unreadable, or lacks P's channels.
+    """
     from sysid.lab_files import read_measurement
 
     source = primary.data_path
@@ -108,8 +152,28 @@ def _number(raw: dict, key: str, where: str) -> float:
 
 
 def read_plant_file(file: str | Path) -> dict:
-    """The checked contents of a PLANT.toml: {secondary, primary, secondary_true (models),
-    command_limit, sensor_noise_rms, description}."""
+    """The checked contents of a PLANT.toml.
+
+    Parameters
+    ----------
+    file : str or Path
+        The PLANT.toml (format in the module docstring; paths relative to it).
+
+    Returns
+    -------
+    dict
+        ``secondary``, ``primary``, ``secondary_true`` (PathModel objects; ``secondary_true``
+        is ``secondary`` when not given), ``command_limit`` (S's input unit),
+        ``sensor_noise_rms`` (m/s^2; from P's residual when not given) and ``description``.
+
+    Raises
+    ------
+    InputError
+        If the file is not valid TOML, has an unknown key, a ``kind`` other than
+        ``"identified"``, misses ``secondary``, ``primary`` or ``command_limit``, names a
+        PATH.json that is missing or unreadable, mixes sampling rates, has a non-positive
+        command limit, a negative or non-numeric noise level, or the noise cannot be estimated.
+    """
     path = Path(file)
     where = str(path)
     try:
@@ -148,7 +212,24 @@ def read_plant_file(file: str | Path) -> dict:
 
 
 def identified_plant(file: str | Path) -> Plant:
-    """Build the identified plant of a PLANT.toml (see the module docstring)."""
+    """Build the identified plant of a PLANT.toml (see the module docstring).
+
+    Parameters
+    ----------
+    file : str or Path
+        The PLANT.toml.
+
+    Returns
+    -------
+    Plant
+        The plant: one sensor ``error``, the command unit S's input unit, ``design_paths`` the
+        file's S and P, ``true_secondary_taps`` the simulated taps of ``secondary_true``.
+
+    Raises
+    ------
+    InputError
+        As :func:`read_plant_file`.
+    """
     spec = read_plant_file(file)
     p_taps = simulated_taps(spec["primary"].taps)
     s_taps = simulated_taps(spec["secondary_true"].taps)

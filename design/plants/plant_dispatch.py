@@ -29,7 +29,23 @@ BUILTIN_CODES = (THESIS_SIM_CODE, RIG_TWIN_CODE, IDENTIFIED_CODE)
 
 @cached_kernel()
 def plant_step(code, pstate, pparams, base_accel_m_s2, command, outputs_out):
-    """Advance the built-in plant of ``code`` one sample (see :mod:`design.plants.base`)."""
+    """Advance the built-in plant of ``code`` one sample (see :mod:`design.plants.base`).
+
+    Parameters
+    ----------
+    code : int
+        The plant's dispatch code (one of :data:`BUILTIN_CODES`; any other does nothing).
+    pstate : np.ndarray
+        Flat float64 plant state (mutated in place).
+    pparams : np.ndarray
+        Flat float64 plant constants.
+    base_accel_m_s2 : float
+        Base acceleration of sample n (m/s^2), held over [n, n+1).
+    command : float
+        Command of sample n (the plant's command unit), held over [n, n+1).
+    outputs_out : np.ndarray
+        Receives the sensor values sampled at n+1.
+    """
     if code == RIG_TWIN_CODE:
         rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out)
     elif code == THESIS_SIM_CODE:
@@ -64,7 +80,24 @@ def _open_loop_generic(kernel, pstate, pparams, base, command, n_sensors):
 
 
 def open_loop(plant, pstate: np.ndarray, base: np.ndarray, command: np.ndarray) -> np.ndarray:
-    """Run ``plant`` from ``pstate`` (mutated) over (n,) base and command; (n, sensors) out."""
+    """Run ``plant`` from ``pstate`` (mutated) over (n,) base and command; (n, sensors) out.
+
+    Parameters
+    ----------
+    plant : Plant
+        A single-channel plant.
+    pstate : np.ndarray
+        Its state (mutated).
+    base : np.ndarray
+        (n,) base acceleration in m/s^2.
+    command : np.ndarray
+        (n,) command in the plant's command unit.
+
+    Returns
+    -------
+    np.ndarray
+        (n, sensors) outputs, row k sampled at k (row 0 the outputs before the first step).
+    """
     n_sensors = len(plant.sensor_names)
     if plant.code in BUILTIN_CODES:
         return _open_loop_builtin(plant.code, pstate, plant.params, base, command, n_sensors)
@@ -73,8 +106,24 @@ def open_loop(plant, pstate: np.ndarray, base: np.ndarray, command: np.ndarray) 
 
 def open_loop_multichannel(plant, pstate: np.ndarray, base: np.ndarray,
                            commands: np.ndarray) -> np.ndarray:
-    """Run the multichannel ``plant`` from ``pstate`` (mutated) over (n, n_base) base motion
-    and (n, n_cmd) commands (C-contiguous float64); (n, sensors) out, row k sampled at k."""
+    """Run the multichannel ``plant`` from ``pstate`` (mutated) over base motion and commands.
+
+    Parameters
+    ----------
+    plant : Plant
+        A multichannel plant.
+    pstate : np.ndarray
+        Its state (mutated).
+    base : np.ndarray
+        (n, n_base) base motion (m/s^2, rad/s^2: the plant's ``base_names``).
+    commands : np.ndarray
+        (n, n_cmd) commands (made C-contiguous float64).
+
+    Returns
+    -------
+    np.ndarray
+        (n, sensors) outputs, row k sampled at k.
+    """
     n_sensors = len(plant.sensor_names)
     return _open_loop_generic(plant.kernel, pstate, plant.params,
                               np.ascontiguousarray(base, dtype=float),

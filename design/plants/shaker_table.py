@@ -39,8 +39,24 @@ CHANNEL_SEED_STRIDE = 104729   # seed step between the base channels of a multic
 
 
 def table_parameters(val: dict, tau_rms_s: float) -> dict:
-    """The table's JSON-able parameters from ``rig_twin.toml`` [validated] and the calibrated
-    delay-wander r.m.s. ``tau_rms_s`` (s)."""
+    """The table's JSON-able parameters from ``rig_twin.toml`` [validated].
+
+    Parameters
+    ----------
+    val : dict
+        The [validated] table (``table_amplitude_wander_rms``, ``table_wander_corner_hz``,
+        ``table_h2_per_m_s2``, ``table_h3_per_m_s2_sq``, ``table_floor_rms_m_s2``,
+        ``table_floor_corner_hz``).
+    tau_rms_s : float
+        The calibrated delay-wander r.m.s. (s).
+
+    Returns
+    -------
+    dict
+        ``delay_wander_rms_s`` (s), ``amplitude_wander_rms`` (1), ``wander_corner_hz`` (Hz),
+        ``h2_per_m_s2`` (1 / (m/s^2)), ``h3_per_m_s2_sq`` (1 / (m/s^2)^2), ``floor_rms_m_s2``
+        (m/s^2) and ``floor_corner_hz`` (Hz), as floats.
+    """
     return {"delay_wander_rms_s": float(tau_rms_s),
             "amplitude_wander_rms": float(val["table_amplitude_wander_rms"]),
             "wander_corner_hz": float(val["table_wander_corner_hz"]),
@@ -59,8 +75,28 @@ def _ou(rng: np.random.Generator, n: int, rho: float, rms: float) -> np.ndarray:
 
 def table_motion(table: dict, demand_m_s2: np.ndarray, fs_hz: float, seed: int,
                  floor_seed: int | None = None) -> np.ndarray:
-    """The table's actual acceleration (m/s^2) for ``demand_m_s2`` (see module); seeded. With
-    ``floor_seed`` the floor comes from that generator instead (the wander from ``seed``)."""
+    """The table's actual acceleration (m/s^2) for ``demand_m_s2`` (see module); seeded.
+
+    With ``floor_seed`` the floor comes from that generator instead (the wander from ``seed``).
+
+    Parameters
+    ----------
+    table : dict
+        The table's parameters (:func:`table_parameters`).
+    demand_m_s2 : np.ndarray
+        (n,) demanded acceleration d in m/s^2.
+    fs_hz : float
+        Sampling rate in Hz.
+    seed : int
+        The run's seed (the table's generator is seed + :data:`TABLE_SEED_OFFSET`).
+    floor_seed : int or None, optional
+        Seed of the broadband floor's own generator; None: the wander's generator.
+
+    Returns
+    -------
+    np.ndarray
+        (n,) actual acceleration a in m/s^2.
+    """
     d = np.asarray(demand_m_s2, dtype=float)
     n = d.size
     dt = 1.0 / fs_hz
@@ -81,8 +117,29 @@ def table_motion(table: dict, demand_m_s2: np.ndarray, fs_hz: float, seed: int,
 
 
 def actual_base(plant, demand_m_s2: np.ndarray, seed: int) -> np.ndarray:
-    """What the table really does for ``demand_m_s2`` on ``plant``: :func:`table_motion` when
-    the plant has a ``table``, else the demand itself."""
+    """What the table really does for ``demand_m_s2`` on ``plant``.
+
+    :func:`table_motion` when the plant has a ``table``, else the demand itself.
+
+    Parameters
+    ----------
+    plant : Plant
+        A single-channel plant.
+    demand_m_s2 : np.ndarray
+        (n,) demanded base acceleration in m/s^2.
+    seed : int
+        The run's seed.
+
+    Returns
+    -------
+    np.ndarray
+        (n,) actual base acceleration in m/s^2.
+
+    Raises
+    ------
+    InputError
+        If the plant's table is multichannel (use :func:`actual_base_multichannel`).
+    """
     if plant.table is None:
         return np.asarray(demand_m_s2, dtype=float)
     if "channels" in plant.table:
@@ -92,9 +149,31 @@ def actual_base(plant, demand_m_s2: np.ndarray, seed: int) -> np.ndarray:
 
 
 def actual_base_multichannel(plant, demand: np.ndarray, seed: int) -> np.ndarray:
-    """What the table really does for the (n, len(plant.base_names)) ``demand`` (each channel
-    in its unit: m/s^2, rad/s^2): each channel through :func:`table_motion` with its own
-    parameters and generator when the plant has a ``table``, else the demand itself."""
+    """What the table really does for a multichannel ``demand``.
+
+    Each channel (in its unit: m/s^2, rad/s^2) through :func:`table_motion` with its own
+    parameters and generator when the plant has a ``table``, else the demand itself.
+
+    Parameters
+    ----------
+    plant : Plant
+        A multichannel plant (its ``base_names`` and ``table["channels"]``).
+    demand : np.ndarray
+        (n, len(plant.base_names)) demanded base motion.
+    seed : int
+        The run's seed (channel j > 0 draws its floor from seed + j
+        :data:`CHANNEL_SEED_STRIDE`).
+
+    Returns
+    -------
+    np.ndarray
+        (n, n_base) actual base motion, same units.
+
+    Raises
+    ------
+    InputError
+        If ``demand`` is not (n, n_base).
+    """
     d = np.asarray(demand, dtype=float)
     if d.ndim != 2 or d.shape[1] != len(plant.base_names):
         raise InputError(f"plant {plant.name}: base demand must be (n, {len(plant.base_names)})"

@@ -24,7 +24,21 @@ N_STATE = 4
 
 @cached_kernel()
 def thesis_sim_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
-    """Advance thesis-sim one sample; ``outputs_out[0]`` = error at the next sample."""
+    """Advance thesis-sim one sample; ``outputs_out[0]`` = error at the next sample.
+
+    Parameters
+    ----------
+    pstate : np.ndarray
+        Flat float64 plant state (mutated in place).
+    pparams : np.ndarray
+        Flat float64 plant constants.
+    base_accel_m_s2 : float
+        Base acceleration of sample n (m/s^2), held over [n, n+1).
+    command : float
+        Command of sample n (the plant's command unit), held over [n, n+1).
+    outputs_out : np.ndarray
+        Receives the sensor values sampled at n+1.
+    """
     p0 = pstate[0]
     p1 = pstate[1]
     s0 = pstate[2]
@@ -42,7 +56,14 @@ def thesis_sim_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
 
 
 def thesis_sim_transfer_functions() -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Return the continuous P(s) and S(s) of thesis 7.6/7.8 as (num, den) in rad/s."""
+    """Return the continuous P(s) and S(s) of thesis 7.6/7.8 as (num, den) in rad/s.
+
+    Returns
+    -------
+    dict of str to (np.ndarray, np.ndarray)
+        ``primary`` P(s) (base acceleration to error) and ``secondary`` S(s) (command to
+        error), numerator and denominator in decreasing powers of s.
+    """
     wp, zp = 75.0, 0.35
     ws, zs = 157.0, 0.2
     return {
@@ -60,7 +81,23 @@ def _zoh_2x2(num: np.ndarray, den: np.ndarray, fs_hz: float) -> np.ndarray:
 
 
 def thesis_sim(**options) -> Plant:
-    """The thesis-sim plant (error = P base + S u), ZOH-sampled at 1 kHz; takes no options."""
+    """The thesis-sim plant (error = P base + S u), ZOH-sampled at 1 kHz; takes no options.
+
+    Parameters
+    ----------
+    **options : dict
+        Must be empty (the builder interface of every plant).
+
+    Returns
+    -------
+    Plant
+        The plant: sensor ``error``, dimensionless command limited to :data:`COMMAND_LIMIT`.
+
+    Raises
+    ------
+    InputError
+        If any option is given.
+    """
     if options:
         raise InputError(f"thesis-sim takes no options (got {', '.join(options)})")
     tfs = thesis_sim_transfer_functions()
