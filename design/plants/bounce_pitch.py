@@ -88,16 +88,35 @@ class PanGeometry:
     pitch_inertia_kg_m2: float
 
     def positions(self) -> list[float]:
-        """The positions in the kernel's order (``BP_X`` slots)."""
+        """The positions in the kernel's order (``BP_X`` slots).
+
+        Returns
+        -------
+        list of float
+            The :data:`GEOMETRY_KEYS` positions in m.
+        """
         return [getattr(self, key) for key in GEOMETRY_KEYS]
 
 
 def heave_pitch(front, rear, geometry: PanGeometry):
-    """The pan centre's heave (m/s^2) and pitch (rad/s^2) accelerations from the vertical
-    accelerations ``front`` and ``rear`` (m/s^2) at the edge sensors of ``geometry``.
+    """The pan centre's heave and pitch accelerations from the edge sensors.
 
     A rigid pan: a(x) = heave + x pitch, so pitch = (front - rear) / (x_f - x_r) and
     heave = front - x_f pitch. Works on numbers and arrays alike.
+
+    Parameters
+    ----------
+    front, rear : float or array_like
+        Vertical accelerations (m/s^2) at the front and rear edge sensors.
+    geometry : PanGeometry
+        The pan (its sensor positions, m).
+
+    Returns
+    -------
+    heave : float or np.ndarray
+        Heave acceleration of the pan centre (m/s^2).
+    pitch : float or np.ndarray
+        Pitch acceleration (rad/s^2, nose-up positive).
     """
     span = geometry.sensor_front_x_m - geometry.sensor_rear_x_m
     pitch = (np.asarray(front, dtype=float) - np.asarray(rear, dtype=float)) / span
@@ -105,12 +124,47 @@ def heave_pitch(front, rear, geometry: PanGeometry):
 
 
 def load_pitch_parameters(path=None) -> dict:
-    """Read ``bounce_pitch.toml`` (default: the shipped one beside this module)."""
+    """Read ``bounce_pitch.toml`` (default: the shipped one beside this module).
+
+    Parameters
+    ----------
+    path : str or Path or None, optional
+        Another bounce-pitch TOML.
+
+    Returns
+    -------
+    dict
+        Its contents.
+
+    Raises
+    ------
+    InputError
+        If it is not valid TOML.
+    """
     return read_toml(Path(path) if path is not None else BOUNCE_PITCH_TOML)
 
 
 def pan_geometry(pitch_cfg: dict, seat_mass_kg: float) -> PanGeometry:
-    """The :class:`PanGeometry` of a parsed ``bounce_pitch.toml`` (checked)."""
+    """The :class:`PanGeometry` of a parsed ``bounce_pitch.toml`` (checked).
+
+    Parameters
+    ----------
+    pitch_cfg : dict
+        The parsed ``bounce_pitch.toml`` ([geometry], optional [pan]).
+    seat_mass_kg : float
+        Seat (pan) mass in kg; the default pitch inertia is m L^2 / 12.
+
+    Returns
+    -------
+    PanGeometry
+        Positions (m) and pitch inertia (kg m^2).
+
+    Raises
+    ------
+    InputError
+        If a value is not a number, a position or the occupant's contact is off the pan, a
+        front position is not ahead of its rear one, or the inertia is not positive.
+    """
     geo = pitch_cfg["geometry"]
     values = {}
     for key in ("pan_length_m", "occupant_contact_half_length_m", *GEOMETRY_KEYS):
@@ -151,6 +205,24 @@ def bounce_pitch_linear_system(occupant_mass, damping, stiffness, seat_damping, 
     diag(0, a_c^2) sum(k_seat) (the seat coupling spread over x_o +- a_c; C_q alike); body rows:
     M r'' = c_seat e(x_o) q' + k_seat e(x_o) q - C r' - K r - M 1 (a_z + x_o alpha);
     F' = (demand - F) / tau. Spring and viscous damping are the whole suspension's at the pan.
+
+    Parameters
+    ----------
+    occupant_mass, damping, stiffness : np.ndarray
+        (n, n) occupant mass (kg; all zero for the empty seat), damping (N s/m), stiffness (N/m).
+    seat_damping, seat_stiffness : np.ndarray
+        (n,) each body's coupling to the seat pan (N s/m, N/m).
+    geometry : PanGeometry
+        Positions along the pan (m) and its pitch inertia (kg m^2).
+    seat_mass_kg, spring_n_per_m, viscous_n_s_per_m : float
+        Seat mass m_s (kg), suspension spring (N/m) and viscous damping (N s/m) at the pan.
+    actuator_tau_s : float
+        Time constant tau of each actuator's force (s).
+
+    Returns
+    -------
+    a, b : np.ndarray
+        (6 + 2n, 6 + 2n) and (6 + 2n, N_INPUTS) matrices of x' = A x + B u.
     """
     n = occupant_mass.shape[0]
     m = 6 + 2 * n
@@ -272,15 +344,34 @@ def rig_twin_pitch(
 
     Parameters
     ----------
-    occupant : "model" (5-DOF joint fit), "dummy", None (empty seat) or an :class:`Occupant`;
+    occupant : Occupant or str or None, optional
+        ``"model"`` (5-DOF joint fit), ``"dummy"``, None (empty seat) or an :class:`Occupant`;
         heave only, its force on the pan at ``occupant_x_m``.
-    occupant_mass_kg : total occupant mass (masses scaled, 40-120 kg); default as rig-twin.
-    measurement_noise : False switches off accelerometer noise and quantisation.
-    config : parsed ``rig_twin.toml`` (default: the shipped one).
-    pitch_config : parsed ``bounce_pitch.toml`` (default: the shipped one).
-    occupant_parameters : parameters of the 5-DOF model instead of the shipped fit.
-    realism : "validated" (commands in V, the rig's imperfections, the table's motion) or
-        "ideal" (linear limit, commands = force demand per actuator in N); default: the TOML's.
+    occupant_mass_kg : float or None, optional
+        Total occupant mass (masses scaled, 40-120 kg); default as rig-twin.
+    measurement_noise : bool, optional
+        False switches off accelerometer noise and quantisation.
+    config : dict or None, optional
+        Parsed ``rig_twin.toml`` (default: the shipped one).
+    pitch_config : dict or None, optional
+        Parsed ``bounce_pitch.toml`` (default: the shipped one).
+    occupant_parameters : dict or None, optional
+        Parameters of the 5-DOF model instead of the shipped fit.
+    realism : str or None, optional
+        ``"validated"`` (commands in V, the rig's imperfections, the table's motion) or
+        ``"ideal"`` (linear limit, commands = force demand per actuator in N); default: the
+        TOML's.
+
+    Returns
+    -------
+    Plant
+        The multichannel plant: commands :data:`COMMAND_NAMES`, base :data:`BASE_NAMES`,
+        sensors :data:`SENSORS`.
+
+    Raises
+    ------
+    InputError
+        For an invalid occupant, mass, realism, actuator count (must be 2) or TOML value.
     """
     cfg = config or load_rig_parameters()
     pitch_cfg = pitch_config or load_pitch_parameters()

@@ -107,12 +107,34 @@ _FASTMATH = {"reassoc", "contract"}
 
 
 def misc_offset(n_bodies: int) -> int:
-    """Index of the bookkeeping block in a ``rig-twin-pitch`` ``pstate``."""
+    """Index of the bookkeeping block in a ``rig-twin-pitch`` ``pstate``.
+
+    Parameters
+    ----------
+    n_bodies : int
+        Number of the occupant's coordinates.
+
+    Returns
+    -------
+    int
+        The block's first index.
+    """
     return 6 + 2 * n_bodies + N_INPUTS
 
 
 def state_size(n_bodies: int) -> int:
-    """Length of the ``rig-twin-pitch`` ``pstate`` for an occupant of ``n_bodies``."""
+    """Length of the ``rig-twin-pitch`` ``pstate`` for an occupant of ``n_bodies``.
+
+    Parameters
+    ----------
+    n_bodies : int
+        Number of the occupant's coordinates.
+
+    Returns
+    -------
+    int
+        The state length.
+    """
     return misc_offset(n_bodies) + BX_NMISC + 6 + 2 * n_bodies
 
 
@@ -266,8 +288,21 @@ def _sensors(pstate, pparams, n, m, misc, outputs_out):
 
 @cached_kernel(fastmath=_FASTMATH)
 def bounce_pitch_kernel(pstate, pparams, base, commands, outputs_out):
-    """Advance rig-twin-pitch one sample: ``base`` = [heave (m/s^2), pitch (rad/s^2)],
-    ``commands`` = [front, rear]; ``outputs_out`` in the order of :data:`SENSORS`."""
+    """Advance rig-twin-pitch one sample.
+
+    Parameters
+    ----------
+    pstate : np.ndarray
+        Flat float64 plant state (mutated in place).
+    pparams : np.ndarray
+        Flat float64 plant constants.
+    base : np.ndarray
+        (2,) base motion of sample n: [heave (m/s^2), pitch (rad/s^2)], held over [n, n+1).
+    commands : np.ndarray
+        (2,) commands [front, rear] of sample n (the plant's command unit).
+    outputs_out : np.ndarray
+        Receives the sensors at n+1, in the order of :data:`SENSORS`.
+    """
     n = int(pparams[RP_N])
     m = 6 + 2 * n
     misc = m + N_INPUTS

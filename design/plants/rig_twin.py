@@ -84,6 +84,22 @@ def rig_linear_system(occupant_mass, damping, stiffness, seat_damping, seat_stif
     (-k r_s - c_v v_s + F + u3 + sum(c_i (v_i - v_s) + k_i (r_i - r_s))) / m_s - a_base; body
     rows: M^-1 (c_seat v_s + k_seat r_s - C v - K r) - a_base (relative coordinates, a
     free-floating occupant); F' = (demand - F) / tau.
+
+    Parameters
+    ----------
+    occupant_mass, damping, stiffness : np.ndarray
+        (n, n) occupant mass (kg; all zero for the empty seat), damping (N s/m), stiffness (N/m).
+    seat_damping, seat_stiffness : np.ndarray
+        (n,) each body's coupling to the seat pan (N s/m, N/m).
+    seat_mass_kg, spring_n_per_m, viscous_n_s_per_m : float
+        Seat mass m_s (kg), suspension spring k (N/m) and viscous damping c_v (N s/m) at the pan.
+    actuator_tau_s : float
+        Time constant tau of the actuator force (s).
+
+    Returns
+    -------
+    a, b : np.ndarray
+        (3 + 2n, 3 + 2n) and (3 + 2n, 3) matrices of x' = A x + B u.
     """
     n = occupant_mass.shape[0]
     m = 3 + 2 * n
@@ -116,7 +132,23 @@ def _mass_scaled(a: np.ndarray, n: int, scale: float) -> np.ndarray:
 
 
 def read_toml(toml_path: Path) -> dict:
-    """Parse a plant's TOML file; InputError (one line) if it is not valid TOML."""
+    """Parse a plant's TOML file; InputError (one line) if it is not valid TOML.
+
+    Parameters
+    ----------
+    toml_path : Path
+        The TOML file.
+
+    Returns
+    -------
+    dict
+        Its contents.
+
+    Raises
+    ------
+    InputError
+        If it is not valid TOML.
+    """
     try:
         return tomllib.loads(toml_path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as error:
@@ -124,12 +156,44 @@ def read_toml(toml_path: Path) -> dict:
 
 
 def load_rig_parameters(path=None) -> dict:
-    """Read the rig-twin TOML (default: the shipped ``rig_twin.toml`` beside this module)."""
+    """Read the rig-twin TOML (default: the shipped ``rig_twin.toml`` beside this module).
+
+    Parameters
+    ----------
+    path : str or Path or None, optional
+        Another rig-twin TOML.
+
+    Returns
+    -------
+    dict
+        Its contents.
+
+    Raises
+    ------
+    InputError
+        If it is not valid TOML.
+    """
     return read_toml(Path(path) if path is not None else RIG_TWIN_TOML)
 
 
 def dummy_occupant(config: dict | None = None) -> Occupant:
-    """The 55.2 kg three-segment test dummy of thesis 4.1.2 as a vertical mass chain."""
+    """The 55.2 kg three-segment test dummy of thesis 4.1.2 as a vertical mass chain.
+
+    Parameters
+    ----------
+    config : dict or None, optional
+        The parsed ``rig_twin.toml`` (its [dummy]); None: the shipped file.
+
+    Returns
+    -------
+    Occupant
+        ``dummy``: its first segment coupled to the seat, head output the third.
+
+    Raises
+    ------
+    InputError
+        Unless [dummy] gives 3 positive masses and stiffnesses and 3 non-negative dampings.
+    """
     dummy = (config or load_rig_parameters())["dummy"]
     m = np.asarray(dummy["mass_kg"], dtype=float)
     k = np.asarray(dummy["stiffness_n_per_m"], dtype=float)
@@ -153,7 +217,20 @@ def dummy_occupant(config: dict | None = None) -> Occupant:
 
 
 def model_occupant(parameters: dict | None = None, config: dict | None = None) -> Occupant:
-    """The vertical 5-DOF occupant of fitting/ (default parameters: the shipped joint fit)."""
+    """The vertical 5-DOF occupant of fitting/ (default parameters: the shipped joint fit).
+
+    Parameters
+    ----------
+    parameters : dict or None, optional
+        Parameters of the model (SI units); None: the FIT.json named by [occupant] ``fit``.
+    config : dict or None, optional
+        The parsed ``rig_twin.toml`` (its [occupant]); None: the shipped file.
+
+    Returns
+    -------
+    Occupant
+        The model's :class:`fitting.models.MechanicalSystem`, named after the model.
+    """
     from fitting.models import load_model, mechanical_system
     from seatbase.shipped import dataset_path
 
@@ -180,8 +257,30 @@ def _body_index(occupant: Occupant, name: str) -> int:
 
 
 def resolved_occupant(cfg: dict, occupant, occupant_parameters) -> tuple[float, Occupant, bool]:
-    """(fs_hz, occupant, empty) of a rig twin built from ``cfg`` (``rig_twin.toml``): the
-    converter delay checked, the empty seat's placeholder occupant when ``occupant`` is None."""
+    """(fs_hz, occupant, empty) of a rig twin built from ``cfg`` (``rig_twin.toml``).
+
+    The converter delay is checked; the empty seat's placeholder occupant stands in when
+    ``occupant`` is None.
+
+    Parameters
+    ----------
+    cfg : dict
+        The parsed ``rig_twin.toml``.
+    occupant : Occupant or str or None
+        ``"model"``, ``"dummy"``, None (empty seat) or an :class:`Occupant`.
+    occupant_parameters : dict or None
+        Parameters of the model occupant instead of the shipped fit.
+
+    Returns
+    -------
+    tuple of (float, Occupant, bool)
+        Sampling rate (Hz), the occupant, and whether the seat is empty.
+
+    Raises
+    ------
+    InputError
+        If the converter delay is not one sample or the occupant is not one of those.
+    """
     fs_hz = float(cfg.get("fs_hz", FS_HZ))
     if int(cfg["measurement"]["converter_delay_samples"]) != 1:
         raise InputError("rig_twin.toml: converter_delay_samples must be 1 (one-sample delay)")
@@ -191,7 +290,27 @@ def resolved_occupant(cfg: dict, occupant, occupant_parameters) -> tuple[float, 
 
 
 def checked_realism(cfg: dict, realism: str | None, plant_name: str) -> str:
-    """The realism asked for (default: the TOML's ``realism``), one of ``REALISMS``."""
+    """The realism asked for (default: the TOML's ``realism``), one of ``REALISMS``.
+
+    Parameters
+    ----------
+    cfg : dict
+        The parsed ``rig_twin.toml``.
+    realism : str or None
+        ``"validated"``, ``"ideal"`` or None.
+    plant_name : str
+        The plant's name for the error message.
+
+    Returns
+    -------
+    str
+        The realism.
+
+    Raises
+    ------
+    InputError
+        If it is not one of :data:`REALISMS`.
+    """
     realism = str(cfg.get("realism", "validated")) if realism is None else realism
     if realism not in REALISMS:
         raise InputError(f"{plant_name}: realism must be one of {', '.join(REALISMS)}, "
@@ -290,14 +409,40 @@ def _scalar_parameters(cfg: dict, occ: Occupant, schedule, damper_drift_per_s: f
 
 
 def sensor_volts_per_m_s2(cfg: dict) -> float:
-    """The xPC input volts per m/s^2 of an accelerometer channel (validated twin)."""
+    """The xPC input volts per m/s^2 of an accelerometer channel (validated twin).
+
+    Parameters
+    ----------
+    cfg : dict
+        The parsed ``rig_twin.toml``.
+
+    Returns
+    -------
+    float
+        Sensitivity (V/g) times conditioner gain over g, in V per m/s^2.
+    """
     val = cfg["validated"]
     return float(val["sensitivity_v_per_g"]) * float(val["conditioner_gain"]) / GRAVITY_M_S2
 
 
 def xpc_variance_v2(cfg: dict, key: str) -> float:
-    """A noise variance of ``rig_twin.toml`` [validated] given in the xPC signal's unit
-    (N^2 per actuator, thesis 5.2.3) as the command's V^2 (through the drive's N per V)."""
+    """A noise variance of [validated] given in the xPC signal's unit as the command's V^2.
+
+    The TOML gives it in N^2 per actuator (thesis 5.2.3); it is divided by the drive's N per V
+    squared.
+
+    Parameters
+    ----------
+    cfg : dict
+        The parsed ``rig_twin.toml``.
+    key : str
+        The variance's key in [validated].
+
+    Returns
+    -------
+    float
+        The variance in V^2.
+    """
     val = cfg["validated"]
     return float(val[key]) / float(val["drive_gain_n_per_v"]) ** 2
 
@@ -322,8 +467,26 @@ def _realism_parameters(cfg: dict, measurement_noise: bool) -> dict[int, float]:
 
 
 def head_vector(cfg: dict, head: dict[int, float], size: int, fs_hz: float) -> np.ndarray:
-    """The first ``size`` parameter slots: the ``head`` slots (unit drive gain unless given)
-    and the anti-aliasing filter's coefficients at ``RP_AAF``."""
+    """The first ``size`` parameter slots: the ``head`` slots and the anti-aliasing filter.
+
+    Unit drive gain unless ``head`` gives one; the filter's coefficients at ``RP_AAF``.
+
+    Parameters
+    ----------
+    cfg : dict
+        The parsed ``rig_twin.toml``.
+    head : dict of int to float
+        ``RP_*`` slot -> value.
+    size : int
+        Number of slots (``RP_ARRAYS``).
+    fs_hz : float
+        Sampling rate in Hz (of the 2nd-order Butterworth anti-aliasing filter).
+
+    Returns
+    -------
+    np.ndarray
+        (size,) parameter slots.
+    """
     params = np.zeros(size)
     params[RP_GAIN] = 1.0
     for key, value in head.items():
@@ -335,9 +498,33 @@ def head_vector(cfg: dict, head: dict[int, float], size: int, fs_hz: float) -> n
 
 def plant_fields(cfg: dict, head: dict[int, float], validated: bool, misc: int,
                  identification_command_rms_n: float) -> dict:
-    """The :class:`Plant` fields a rig twin takes from ``rig_twin.toml`` and its head slots
-    alike (command unit, identification, noise, counters, drive power); ``misc`` is the
-    offset of its bookkeeping states."""
+    """The :class:`Plant` fields a rig twin takes from ``rig_twin.toml`` and its head slots.
+
+    Command unit, identification levels, noise, counters, drive power.
+
+    Parameters
+    ----------
+    cfg : dict
+        The parsed ``rig_twin.toml``.
+    head : dict of int to float
+        The ``RP_*`` slots (its ``RP_NOISE``, m/s^2).
+    validated : bool
+        The validated twin (command in the TOML's unit, V) rather than the ideal one (N).
+    misc : int
+        Offset of the twin's bookkeeping states.
+    identification_command_rms_n : float
+        White force demand for identifying S of the ideal twin (N).
+
+    Returns
+    -------
+    dict
+        Keyword arguments of :class:`Plant`.
+
+    Raises
+    ------
+    InputError
+        If [power] is invalid (:func:`design.power.drive_power`).
+    """
     return {
         "command_unit": str(cfg["validated"]["command_unit"]) if validated else "N",
         "identification_command_rms": (
@@ -391,16 +578,34 @@ def rig_twin(
 
     Parameters
     ----------
-    occupant : "model" (5-DOF joint fit), "dummy", None (empty seat) or an :class:`Occupant`.
-    occupant_mass_kg : total occupant mass at the start (masses scaled, 40-120 kg); default
-        from the TOML (55 kg) for the model, the dummy's own 55.2 kg for the dummy.
-    mass_change : (start_s, mass_kg, ramp_s): the occupant mass ramps to ``mass_kg``.
-    damper_drift_per_s : relative change of the damper forces per second (0.005 = +0.5 %/s).
-    measurement_noise : False switches off accelerometer noise and quantisation.
-    config : parsed TOML (default: ``rig_twin.toml``).
-    occupant_parameters : parameters of the 5-DOF model instead of the shipped fit.
-    realism : "validated" (the rig's imperfections of the TOML's [validated], command in V) or
-        "ideal" (the linear-limit twin, command in N); default: the TOML's ``realism``.
+    occupant : Occupant or str or None, optional
+        ``"model"`` (5-DOF joint fit), ``"dummy"``, None (empty seat) or an :class:`Occupant`.
+    occupant_mass_kg : float or None, optional
+        Total occupant mass at the start (masses scaled, 40-120 kg); default from the TOML
+        (55 kg) for the model, the dummy's own 55.2 kg for the dummy.
+    mass_change : tuple of float or None, optional
+        (start_s, mass_kg, ramp_s): the occupant mass ramps to ``mass_kg``.
+    damper_drift_per_s : float, optional
+        Relative change of the damper forces per second (0.005 = +0.5 %/s).
+    measurement_noise : bool, optional
+        False switches off accelerometer noise and quantisation.
+    config : dict or None, optional
+        Parsed TOML (default: ``rig_twin.toml``).
+    occupant_parameters : dict or None, optional
+        Parameters of the 5-DOF model instead of the shipped fit.
+    realism : str or None, optional
+        ``"validated"`` (the rig's imperfections of the TOML's [validated], command in V) or
+        ``"ideal"`` (the linear-limit twin, command in N); default: the TOML's ``realism``.
+
+    Returns
+    -------
+    Plant
+        The plant, sensors ``seat_pan``, ``pelvis``, ``shoulder``, ``head`` (m/s^2).
+
+    Raises
+    ------
+    InputError
+        For an invalid occupant, mass (outside 40-120 kg), mass change, realism or TOML value.
     """
     cfg = config or load_rig_parameters()
     fs_hz, occ, empty = resolved_occupant(cfg, occupant, occupant_parameters)

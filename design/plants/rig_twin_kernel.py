@@ -108,7 +108,18 @@ RP_ARRAYS = 37
 
 
 def rig_misc_offset(n_bodies: int) -> int:
-    """Index of the bookkeeping block (``RX_*``) in a rig-twin ``pstate``."""
+    """Index of the bookkeeping block (``RX_*``) in a rig-twin ``pstate``.
+
+    Parameters
+    ----------
+    n_bodies : int
+        Number of the occupant's coordinates.
+
+    Returns
+    -------
+    int
+        The block's first index.
+    """
     return 3 + 2 * n_bodies + N_INPUTS + 2
 
 
@@ -147,9 +158,30 @@ def _drive_input(pstate, pparams, misc, ith, command):
 
 @cached_kernel(fastmath=_FASTMATH, inline="always")
 def force_limited(pstate, pparams, misc, ith, demand):
-    """A drive's force ``demand`` (non-finite: 0) within its limits (peak, thermal fold-back
-    to the continuous force once the thermal state ``pstate[ith]`` exceeds it); counts the
-    samples at the limit in ``RX_SAT`` of the bookkeeping block at ``misc``."""
+    """A drive's force ``demand`` (non-finite: 0) within its limits.
+
+    The peak force, with a thermal fold-back to the continuous force once the thermal state
+    ``pstate[ith]`` exceeds it; counts the samples at the limit in ``RX_SAT`` of the
+    bookkeeping block at ``misc``.
+
+    Parameters
+    ----------
+    pstate : np.ndarray
+        Flat plant state (its saturation counter is incremented).
+    pparams : np.ndarray
+        Flat plant constants (``RP_FPEAK``, ``RP_FCONT``, N).
+    misc : int
+        Index of the bookkeeping block.
+    ith : int
+        Index of the thermal state (mean square force, N^2).
+    demand : float
+        The force demand in N.
+
+    Returns
+    -------
+    float
+        The limited force in N.
+    """
     if not np.isfinite(demand):
         demand = 0.0
     limit = pparams[RP_FPEAK]
@@ -287,7 +319,21 @@ def _sensors(pstate, pparams, n, m, misc, a0, fnl, scale, outputs_out):
 
 @cached_kernel(fastmath=_FASTMATH)
 def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
-    """Advance rig-twin one sample; ``outputs_out`` = [seat_pan, pelvis, shoulder, head]."""
+    """Advance rig-twin one sample; ``outputs_out`` = [seat_pan, pelvis, shoulder, head].
+
+    Parameters
+    ----------
+    pstate : np.ndarray
+        Flat float64 plant state (mutated in place).
+    pparams : np.ndarray
+        Flat float64 plant constants.
+    base_accel_m_s2 : float
+        Base acceleration of sample n (m/s^2), held over [n, n+1).
+    command : float
+        Command of sample n (the plant's command unit), held over [n, n+1).
+    outputs_out : np.ndarray
+        Receives the sensor values sampled at n+1.
+    """
     n = int(pparams[RP_N])
     m = 3 + 2 * n
     misc = m + N_INPUTS + 2
@@ -310,7 +356,18 @@ def rig_twin_kernel(pstate, pparams, base_accel_m_s2, command, outputs_out):
 
 
 def rig_state_size(n_bodies: int) -> int:
-    """Length of the rig-twin ``pstate`` for an occupant with ``n_bodies`` coordinates."""
+    """Length of the rig-twin ``pstate`` for an occupant with ``n_bodies`` coordinates.
+
+    Parameters
+    ----------
+    n_bodies : int
+        Number of the occupant's coordinates.
+
+    Returns
+    -------
+    int
+        The state length.
+    """
     return rig_misc_offset(n_bodies) + RX_NMISC + 3 + 2 * n_bodies
 
 
