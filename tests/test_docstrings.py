@@ -27,6 +27,7 @@ NUMPYDOC_MODULES = (
     "design/plants/rig_twin_kernel.py",
     "design/plants/shaker_table.py",
     "design/plants/thesis_sim.py",
+    "design/plants/twin_validation.py",
     "design/power.py",
     "design/road.py",
     "fitting/__init__.py",

@@ -50,7 +50,19 @@ def _run(scenario: Scenario, controller: str, cfg: dict | None, ctrl=None):
 
 
 def calibration_result(cfg: dict | None = None) -> float:
-    """The twin's figure of the calibration result (dB): 6 Hz, path 1, off-line, seat pan."""
+    """The twin's figure of the calibration result (dB): 6 Hz, path 1, off-line, seat pan.
+
+    Parameters
+    ----------
+    cfg : dict or None, optional
+        The parsed ``rig_twin.toml`` to run on; None: the shipped file.
+
+    Returns
+    -------
+    float
+        The drop of the 6 Hz spectral peak at the seat pan (dB) of ``fxlms`` on
+        ``rig-single-6hz-sp1``, seed 0, validated twin.
+    """
     record = _run(get_scenario("rig-single-6hz-sp1"), "fxlms", cfg).record
     return float(record["attenuation_peak_db"]["seat_pan"]["6"])
 
@@ -58,7 +70,18 @@ def calibration_result(cfg: dict | None = None) -> float:
 def fit_calibration(config: dict | None = None) -> dict[str, float]:
     """Bisect ``table_delay_wander_rms_s`` (s) on a log scale to the thesis's 30 dB.
 
-    Returns ``{name: value}`` rounded to 3 significant digits (the shipped value's precision).
+    :data:`FIT_STEPS` bisections over :data:`FIT_RANGE_S`.
+
+    Parameters
+    ----------
+    config : dict or None, optional
+        The parsed ``rig_twin.toml`` to run on; None: the shipped file.
+
+    Returns
+    -------
+    dict of str to float
+        ``{"table_delay_wander_rms_s": value}`` in s, rounded to 3 significant digits (the
+        shipped value's precision).
     """
     cfg = copy.deepcopy(config or load_rig_parameters())
     lo, hi = (math.log(v) for v in FIT_RANGE_S)
@@ -74,11 +97,23 @@ def fit_calibration(config: dict | None = None) -> dict[str, float]:
 
 
 def derive_online_time_constant_s(config: dict | None = None) -> float:
-    """The on-line rule's time constant on the validated twin (s, 3 significant digits, the
-    shipped ``[validated] online_time_constant_s``): the rig's on-line steps converted on the
-    twin's S_hat of path 1 (seat pan, ``rig-single-6hz-sp1``) and path 2 (dummy shoulder,
-    ``rig-single-6hz-sp2``), identified as the benchmark identifies them (seed 0)
-    (:func:`design.controllers.rules.rig_online_time_constant_s`)."""
+    """The on-line rule's time constant on the validated twin (s).
+
+    3 significant digits, the shipped ``[validated] online_time_constant_s``: the rig's on-line
+    steps converted on the twin's S_hat of path 1 (seat pan, ``rig-single-6hz-sp1``) and path 2
+    (dummy shoulder, ``rig-single-6hz-sp2``), identified as the benchmark identifies them (seed
+    0) (:func:`design.controllers.rules.rig_online_time_constant_s`).
+
+    Parameters
+    ----------
+    config : dict or None, optional
+        The parsed ``rig_twin.toml`` to run on; None: the shipped file.
+
+    Returns
+    -------
+    float
+        The time constant in s.
+    """
     from design.benchmark import scenario_paths
     from design.controllers import rules
 
@@ -94,18 +129,34 @@ def derive_online_time_constant_s(config: dict | None = None) -> float:
 
 
 def adaptation_period_s(data, tolerance_db: float = 3.0, median_s: float = 2.0) -> list[float]:
-    """The thesis 8.4 measure, per segment: the adaptation period read off the error sensor's
-    spectrogram (Figure 8.18: "the initial adaption period is around 8 seconds, and stable
-    cancellation for each frequency is seen after the controllers were fully adapted").
+    """The thesis 8.4 measure, per segment: the adaptation period read off the spectrogram.
 
-    Named ``adaptation_period_s``: :func:`design.metrics.adaptation_time_s` of the drop of the
-    target tone lines, uncontrolled vs controlled, in 1-s windows every 0.25 s (a
-    spectrogram's frames), smoothed by a 2-s running median: the seconds from the segment's
+    The error sensor's spectrogram (Figure 8.18: "the initial adaption period is around 8
+    seconds, and stable cancellation for each frequency is seen after the controllers were
+    fully adapted"). Named ``adaptation_period_s``: :func:`design.metrics.adaptation_time_s` of
+    the drop of the target tone lines, uncontrolled vs controlled, in 1-s windows every 0.25 s
+    (a spectrogram's frames), smoothed by a 2-s running median: the seconds from the segment's
     start (from switch-on for the first) until the drop first comes within ``tolerance_db`` of
     its final value (the median over the segment's last ``evaluate_s``); the segment length if
     it never gets there. (Not the settling time, "stays within 3 dB", which on the validated
     twin reads the table's wander of the controlled level, 30-40 s whatever the step size;
-    see :func:`design.metrics.adaptation_time_s`.)"""
+    see :func:`design.metrics.adaptation_time_s`.)
+
+    Parameters
+    ----------
+    data : RunData
+        A run's arrays (:class:`design.benchmark.harness.RunData`: scenario, rate, sensors,
+        uncontrolled ``off`` and controlled ``on`` outputs).
+    tolerance_db : float, optional
+        Allowed shortfall below the final drop in dB.
+    median_s : float, optional
+        Length of the running median in s.
+
+    Returns
+    -------
+    list of float
+        The adaptation period of each segment in s.
+    """
     sc = data.scenario
     fs = data.fs_hz
     err = data.sensor_names.index(sc.error_sensor)
@@ -249,7 +300,20 @@ def _ffpi_rows(cfg) -> list[dict]:
 
 
 def validation_rows(config: dict | None = None) -> dict:
-    """The validation table: ``{"calibrated": {name: value}, "rows": [...]}`` (see module)."""
+    """The validation table (see module).
+
+    Parameters
+    ----------
+    config : dict or None, optional
+        The parsed ``rig_twin.toml`` to run on; None: the shipped file.
+
+    Returns
+    -------
+    dict
+        ``calibrated`` ({name: value} of the calibrated parameter) and ``rows``: per result
+        ``result``, ``thesis``, ``twin``, ``band`` ([lo, hi], None for an open end),
+        ``held_out``, ``within`` and ``unit``.
+    """
     cfg = config or load_rig_parameters()
     rows = (_single_tone_rows(cfg) + _harmonic_rows(cfg) + _switching_rows(cfg)
             + _lowfreq_rows(cfg) + _ffpi_rows(cfg))
@@ -257,7 +321,18 @@ def validation_rows(config: dict | None = None) -> dict:
 
 
 def format_validation(table: dict) -> str:
-    """The validation table as text: result, thesis, twin, band, held out, in or out."""
+    """The validation table as text: result, thesis, twin, band, held out, in or out.
+
+    Parameters
+    ----------
+    table : dict
+        The result of :func:`validation_rows`.
+
+    Returns
+    -------
+    str
+        A header, one line per row and the count of held-out results within their band.
+    """
     cal = ", ".join(f"{k} = {v:g}" for k, v in table["calibrated"].items())
     lines = [f"validated rig twin, calibrated: {cal}",
              f"{'result':72s} {'thesis':>7} {'twin':>8} {'band':>15}  held-out  within"]
