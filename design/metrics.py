@@ -62,7 +62,7 @@ def rms(x) -> float:
     Returns
     -------
     float
-        sqrt(mean(x^2)) in the unit of ``x``; NaN for no samples.
+        The r.m.s. sqrt(mean(x^2)) in the unit of ``x``; NaN for no samples.
     """
     x = np.asarray(x, dtype=float)
     return float(np.sqrt(np.mean(x * x))) if x.size else float("nan")
@@ -102,7 +102,7 @@ def tone_amplitude(x, fs_hz: float, frequency_hz: float) -> float:
     Returns
     -------
     float
-        sqrt(a_sin^2 + a_cos^2), in the unit of ``x``.
+        The amplitude sqrt(a_sin^2 + a_cos^2), in the unit of ``x``.
     """
     x = np.asarray(x, dtype=float)
     t = np.arange(x.size) / fs_hz

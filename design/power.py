@@ -194,7 +194,7 @@ def idle_power_w(channels: int, params: DrivePower) -> float:
     Returns
     -------
     float
-        channels P_q in W.
+        The quiescent power channels P_q in W.
     """
     return float(channels) * params.drive_quiescent_w
 

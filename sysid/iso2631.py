@@ -71,7 +71,7 @@ def check_name(name) -> dict[str, float]:
     Returns
     -------
     dict of str to float
-        f1 ... f6 (Hz, ``inf`` where a section is absent), q4, q5, q6.
+        The corners f1 ... f6 (Hz, ``inf`` where a section is absent) and q4, q5, q6.
 
     Raises
     ------
@@ -145,8 +145,10 @@ def analog_tf(name: str) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
-    num, den : np.ndarray
-        Coefficients in decreasing powers of s (the product of the sections, K = 1).
+    num : np.ndarray
+        Numerator coefficients in decreasing powers of s (the product of the sections, K = 1).
+    den : np.ndarray
+        Denominator coefficients in decreasing powers of s.
 
     Raises
     ------
@@ -301,7 +303,7 @@ def digital_error(name: str, fs_hz: float, band_hz: tuple[float, float] = ERROR_
     Returns
     -------
     float
-        max | |H_digital| - |H_analog| | / |H_analog| (a fraction).
+        The error max | |H_digital| - |H_analog| | / |H_analog| (a fraction).
 
     Raises
     ------
@@ -337,7 +339,7 @@ def weight(signal, fs_hz: float, name: str) -> np.ndarray:
     Returns
     -------
     np.ndarray
-        a_w, the same length and unit as ``signal``.
+        The weighted acceleration a_w, the same length and unit as ``signal``.
 
     Raises
     ------
@@ -348,7 +350,7 @@ def weight(signal, fs_hz: float, name: str) -> np.ndarray:
 
 
 def weighted_rms(signal, fs_hz: float, name: str | None = "Wk") -> float:
-    """r.m.s. (m/s^2) of ``signal`` weighted by ``name`` (None: ``signal`` is already a_w).
+    """R.m.s. (m/s^2) of ``signal`` weighted by ``name`` (None: ``signal`` is already a_w).
 
     sqrt(mean(a_w^2)).
 

@@ -50,8 +50,10 @@ def thesis_secondary_path(fs_hz: float = FS_HZ):
 
     Returns
     -------
-    b, a : np.ndarray
-        Numerator and denominator of the discrete transfer function (command to m/s^2).
+    b : np.ndarray
+        Numerator of the discrete transfer function.
+    a : np.ndarray
+        Its denominator.
     """
     wn = 157.0
     b, a, _ = signal.cont2discrete(([1.2 * wn**2], [1.0, 2 * 0.2 * wn, wn**2]), 1 / fs_hz, "zoh")

@@ -245,8 +245,10 @@ def check_record(u, y, taps: int) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
-    u, y : np.ndarray
-        The two records as contiguous float64 arrays.
+    u : np.ndarray
+        The input as a contiguous float64 array.
+    y : np.ndarray
+        The output as a contiguous float64 array.
 
     Raises
     ------

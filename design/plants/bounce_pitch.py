@@ -221,8 +221,10 @@ def bounce_pitch_linear_system(occupant_mass, damping, stiffness, seat_damping, 
 
     Returns
     -------
-    a, b : np.ndarray
-        (6 + 2n, 6 + 2n) and (6 + 2n, N_INPUTS) matrices of x' = A x + B u.
+    a : np.ndarray
+        (6 + 2n, 6 + 2n) matrix A of x' = A x + B u.
+    b : np.ndarray
+        (6 + 2n, N_INPUTS) matrix B.
     """
     n = occupant_mass.shape[0]
     m = 6 + 2 * n

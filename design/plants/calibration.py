@@ -26,8 +26,8 @@ def stepped_sine_transmissibility(plant: Plant, frequencies_hz, amplitude_m_s2: 
     frequencies_hz : sequence of float
         The sine frequencies in Hz.
     amplitude_m_s2 : float
-        Sine amplitude: base acceleration in m/s^2, or the command (the plant's command unit,
-        N for the rig twin) with ``force``.
+        Sine amplitude: base acceleration in m/s^2, or with ``force`` the command in the
+        plant's command unit.
     sensor : str, optional
         The output sensor.
     cycles_s : float, optional

@@ -96,7 +96,7 @@ def open_loop(plant, pstate: np.ndarray, base: np.ndarray, command: np.ndarray) 
     Returns
     -------
     np.ndarray
-        (n, sensors) outputs, row k sampled at k (row 0 the outputs before the first step).
+        (n, sensors) outputs, row k sampled at k (row 0 is zero).
     """
     n_sensors = len(plant.sensor_names)
     if plant.code in BUILTIN_CODES:

@@ -98,8 +98,10 @@ def rig_linear_system(occupant_mass, damping, stiffness, seat_damping, seat_stif
 
     Returns
     -------
-    a, b : np.ndarray
-        (3 + 2n, 3 + 2n) and (3 + 2n, 3) matrices of x' = A x + B u.
+    a : np.ndarray
+        (3 + 2n, 3 + 2n) matrix A of x' = A x + B u.
+    b : np.ndarray
+        (3 + 2n, 3) matrix B.
     """
     n = occupant_mass.shape[0]
     m = 3 + 2 * n
