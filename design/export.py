@@ -32,6 +32,7 @@ from design.controllers import (
     plain,
 )
 from design.controllers.common import LAYOUT_VERSION
+from design.controllers.schema_gen import SCHEMA_PATH, with_kinds
 from seatbase.errors import InputError
 from seatbase.files import (
     atomic_write_bytes,
@@ -41,25 +42,19 @@ from seatbase.files import (
     sha256_of_file,
 )
 
-SCHEMA_PATH = Path(__file__).with_name("schema") / "controller.schema.json"
 FORMATS = ("c-header", "mat")
 
 
 def schema() -> dict:
     """The JSON Schema of CONTROLLER.json for the registered controller kinds.
 
-    The shipped file (``SCHEMA_PATH``) holds the common part and the built-in kinds; the
-    ``controller`` enum and the per-kind coefficient blocks are rebuilt from the registry, so
-    a kind registered elsewhere is validated by its own ``coefficients_schema``.
+    The shipped file (``SCHEMA_PATH``, generated from the registry by
+    :mod:`design.controllers.schema_gen`) holds the built-in kinds; a kind registered elsewhere
+    (a plug-in, a script) is added from the registry, validated by its own
+    ``coefficients_schema`` and options.
     """
     document = json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
-    document["properties"]["controller"]["enum"] = list(kinds())
-    document["allOf"] = [
-        {"if": {"properties": {"controller": {"const": name}}},
-         "then": {"properties": {"coefficients": CONTROLLER_KINDS[name].coefficients_schema}}}
-        for name in kinds()
-    ]
-    return document
+    return with_kinds(document, (CONTROLLER_KINDS[name] for name in kinds()))
 
 
 def _field(path) -> str:

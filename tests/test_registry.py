@@ -2,18 +2,22 @@
 the shipped schema file and the command line agree with them."""
 
 import argparse
+import dataclasses
 import json
 
 import numpy as np
+import pytest
 
 from activeseat.cli import build_parser
 from design.benchmark import controller_names, design_for
 from design.controllers import CONTROLLER_KINDS, kinds
 from design.controllers.controller_dispatch import BUILTIN_CODES, controller_kernel
+from design.controllers.schema_gen import schema_text
 from design.export import SCHEMA_PATH, schema
 from design.plants import PLANT_KINDS, build_plant
 from design.plants.plant_dispatch import BUILTIN_CODES as PLANT_CODES
 from design.plants.plant_dispatch import open_loop
+from seatbase.errors import InputError
 
 
 def _subparser(name: str) -> argparse.ArgumentParser:
@@ -76,15 +80,54 @@ def test_every_builtin_plant_is_dispatched_to_its_own_kernel(tmp_path):
     assert sorted(codes) == sorted(PLANT_CODES)
 
 
-def test_schema_file_command_line_and_benchmark_follow_the_registry():
+def test_schema_file_is_the_one_the_registry_generates():
+    # stale: a kind, its coefficients schema or an options field changed without
+    # `python -m design.controllers.schema_gen`
+    assert SCHEMA_PATH.read_text(encoding="utf-8") == schema_text()
     shipped = json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
-    built = schema()
+    assert "do not edit" in shipped["$comment"]
     assert shipped["properties"]["controller"]["enum"] == list(kinds())
-    assert shipped["allOf"] == built["allOf"]
+    assert schema() == shipped   # no kind registered outside the package here
+    for rule in shipped["allOf"]:
+        kind = CONTROLLER_KINDS[rule["if"]["properties"]["controller"]["const"]]
+        options = rule["then"]["properties"]["design"]["properties"]["options"]["properties"]
+        assert list(options) == [f.name for f in dataclasses.fields(kind.options)]
+
+
+def test_a_changed_options_field_makes_the_schema_differ(monkeypatch):
+    @dataclasses.dataclass(frozen=True)
+    class Wider(CONTROLLER_KINDS["ffpi"].options):
+        extra_gain: float = 2.0
+
+    monkeypatch.setitem(CONTROLLER_KINDS, "ffpi",
+                        dataclasses.replace(CONTROLLER_KINDS["ffpi"], options=Wider))
+    generated = json.loads(schema_text())
+    assert generated != json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+    rule = next(r for r in generated["allOf"]
+                if r["if"]["properties"]["controller"]["const"] == "ffpi")
+    assert rule["then"]["properties"]["design"]["properties"]["options"]["properties"][
+        "extra_gain"] == {"type": "number", "default": 2.0}
+
+
+def test_loading_validates_options_against_the_schema(tmp_path):
+    from design.export import load_controller, write_controller
+
+    controller = design_for("sim-harmonics-4-8-12", "fxlms", 0, 1.0)
+    path = write_controller(tmp_path / "C.json", controller)
+    document = json.loads(path.read_text())
+    document["design"]["options"]["time_constant_s"] = "slow"
+    path.write_text(json.dumps(document))
+    with pytest.raises(InputError, match=r"design.options.time_constant_s: 'slow' is not"):
+        load_controller(path)
+
+
+def test_command_line_and_benchmark_follow_the_registry():
     assert set(controller_names()) == {name for name, kind in CONTROLLER_KINDS.items()
                                        if kind.channels == "single"}
     design = next(a for a in _subparser("design")._actions if a.dest == "controller")
     assert tuple(design.choices) == kinds()
+    record = next(a for a in _subparser("record")._actions if a.dest == "plant")
+    assert tuple(record.choices) == tuple(PLANT_KINDS)
 
 
 def test_every_command_line_option_has_a_help_line():

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
+import typing
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -108,18 +110,109 @@ def controller_kind(name: str, where: str = "controller") -> ControllerKind:
 
 
 def make_options(kind: ControllerKind, values: dict | None = None, where: str = "options",
-                 **more) -> Any:
+                 *, texts: dict[str, str] | None = None, **more) -> Any:
     """Build ``kind``'s options dataclass from a mapping (e.g. CONTROLLER.json's
-    ``design.options``) and keyword values; unknown names are an InputError; lists become
-    tuples."""
+    ``design.options``), keyword values and ``texts`` (command-line ``KEY=VALUE`` strings,
+    parsed by the field's type: :func:`parse_option_text`); unknown names are an InputError
+    listing the kind's options; lists become tuples."""
+    fields = option_fields(kind.options)
     given = {**(values or {}), **more}
-    names = {f.name for f in dataclasses.fields(kind.options)}
-    unknown = sorted(set(given) - names)
+    unknown = sorted(set(given).union(texts or {}) - set(fields))
     if unknown:
         raise InputError(f"{where}: {kind.name} has no option {unknown[0]!r} "
-                         f"(its options: {', '.join(sorted(names))})")
+                         f"(its options: {', '.join(sorted(fields))})")
+    for name, text in (texts or {}).items():
+        given[name] = parse_option_text(fields[name][0], text, f"{where} {name}")
     converted = {k: tuple(v) if isinstance(v, list) else v for k, v in given.items()}
     return kind.options(**converted)
+
+
+def option_fields(options_type: type) -> dict[str, tuple[Any, Any]]:
+    """``{name: (type, default)}`` of an options dataclass, in field order (the type resolved
+    from its annotation; the default is ``dataclasses.MISSING`` for a required field)."""
+    hints = typing.get_type_hints(options_type)
+    return {f.name: (hints[f.name], f.default) for f in dataclasses.fields(options_type)}
+
+
+def type_members(annotation: Any) -> tuple:
+    """The members of a union annotation (``float | None`` -> (float, NoneType)), or the
+    annotation alone."""
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        return typing.get_args(annotation)
+    return (annotation,)
+
+
+_TRUE, _FALSE = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
+_NO = object()   # "not of this type" (None is a value)
+
+
+def _parse_scalar(member: Any, text: str) -> Any:
+    """``text`` as ``member`` (bool, int, float, str, None), or ``_NO`` if it is not one."""
+    word = text.strip().lower()
+    if member is type(None):
+        return None if word in ("none", "null") else _NO
+    if member is bool:
+        return True if word in _TRUE else False if word in _FALSE else _NO
+    if member in (int, float):
+        try:
+            value = member(text.strip())
+        except ValueError:
+            return _NO
+        return value if math.isfinite(value) else _NO
+    if member is str:
+        return text
+    return _NO
+
+
+def _parse_member(member: Any, text: str) -> Any:
+    """``text`` as one member of a union: a scalar, or a tuple from a comma list."""
+    if typing.get_origin(member) is not tuple:
+        return _parse_scalar(member, text)
+    args = typing.get_args(member)
+    items = text.split(",")
+    if len(args) == 2 and args[1] is Ellipsis:
+        args = (args[0],) * len(items)
+    if len(args) != len(items):
+        return _NO
+    values = tuple(_parse_scalar(a, item) for a, item in zip(args, items, strict=True))
+    return _NO if any(v is _NO for v in values) else values
+
+
+
+def parse_option_text(annotation: Any, text: str, where: str) -> Any:
+    """Parse a command-line value by an option's type annotation.
+
+    float, int and bool (true/false, yes/no, on/off, 1/0) take one value, a tuple a comma list
+    (``6,12``; a single value is a 1-tuple), ``None`` the word ``none``, a str any text. In a
+    union the members are tried in the order none, bool, int, float, tuple, str, so that
+    ``1e-3`` is a number and ``table-8.1-offline`` a name. Raises InputError (naming
+    ``where``) when no member takes the text.
+    """
+    order = (type(None), bool, int, float, tuple, str)
+    members = sorted(type_members(annotation),
+                     key=lambda m: order.index(typing.get_origin(m) or m)
+                     if (typing.get_origin(m) or m) in order else len(order))
+    for member in members:
+        value = _parse_member(member, text)
+        if value is not _NO:
+            return value
+    raise InputError(f"{where}: {text!r} is not {describe_type(annotation)}")
+
+
+def describe_type(annotation: Any) -> str:
+    """A short text of an option's type for help and error messages (``a number or none``,
+    ``a comma list of numbers``, ...)."""
+    words = {type(None): "none", bool: "true/false", int: "an integer", float: "a number",
+             str: "a text"}
+    parts = []
+    for member in type_members(annotation):
+        if typing.get_origin(member) is tuple:
+            args = typing.get_args(member)
+            count = "" if len(args) == 2 and args[1] is Ellipsis else f"{len(args)} "
+            parts.append(f"a comma list of {count}numbers")
+        else:
+            parts.append(words.get(member, getattr(member, "__name__", str(member))))
+    return " or ".join(parts)
 
 
 def options_document(options: Any) -> dict:
