@@ -1,7 +1,9 @@
 """The ``activeseat`` command line: one sub-command per task, bad input reported in one line.
 
 Each ``activeseat/cmd_*.py`` module adds its sub-commands with ``register(subparsers)``; a
-sub-command's handler takes the parsed arguments and returns the exit code. An
+sub-command's handler takes the parsed arguments and returns the exit code. Controller kinds
+and plants of installed plug-ins (entry points ``activeseat.controllers``,
+``activeseat.plants``) are loaded first. An
 :class:`seatbase.errors.InputError` (or an unreadable file) anywhere below is printed as
 ``activeseat: error: ...`` with exit code 2 and no traceback.
 """
@@ -21,6 +23,7 @@ from activeseat import (
     cmd_sysid,
     pipeline,
 )
+from design.plugins import load_plugins
 from seatbase.errors import InputError
 
 EXIT_BAD_INPUT = 2
@@ -34,7 +37,10 @@ class _OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """Return the parser with every sub-command registered."""
+    """Return the parser with every sub-command registered (after loading the plug-ins'
+    controller kinds and plants, :func:`design.plugins.load_plugins`, so that the choices and
+    help texts hold them)."""
+    load_plugins()
     parser = _OneLineParser(
         prog="activeseat",
         description="Active seat vibration control workbench: fit biodynamic models, identify "

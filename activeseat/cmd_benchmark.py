@@ -4,8 +4,10 @@ calibration report) and ``record`` (a simulated plant's recording)."""
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import sys
+import typing
 
 from seatbase.errors import InputError
 from seatbase.files import atomic_write_json
@@ -49,14 +51,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     cal.set_defaults(handler=_calibrate)
     rec = subparsers.add_parser(
         "record", help="simulate a plant and write a rig recording (sysid CSV format)")
-    rec.add_argument("--plant", default="rig-twin",
-                     help=f"plant to simulate: {', '.join(PLANT_KINDS)} (default rig-twin)")
-    rec.add_argument("--occupant", default="model", choices=["model", "dummy", "empty"],
-                     help="rig-twin occupant: fitted 5-DOF model (default), 55 kg dummy, or "
-                     "empty seat")
+    rec.add_argument("--plant", default="rig-twin", choices=tuple(PLANT_KINDS),
+                     help="registered plant to simulate (default rig-twin): " + "; ".join(
+                         f"{name}: {kind.description}" for name, kind in PLANT_KINDS.items()))
+    rec.add_argument("--plant-option", action="append", metavar="KEY=VALUE",
+                     help="an option of the plant's builder, by its name (repeatable), read by "
+                     "its type, e.g. --plant-option occupant_mass_kg=70 or --plant-option "
+                     "file=PLANT.toml (identified); an option the builder has not is an error "
+                     "listing its options")
+    rec.add_argument("--occupant", choices=["model", "dummy", "empty"],
+                     help="occupant of a plant that has one (rig-twin, rig-twin-pitch): fitted "
+                     "5-DOF model (the builder's default), 55 kg dummy, or empty seat")
     rec.add_argument("--twin", choices=REALISMS,
-                     help="rig-twin realism: validated (command in V) or ideal (command in "
-                     "N); default: rig_twin.toml's")
+                     help="realism of a plant that has one (rig-twin, rig-twin-pitch): "
+                     "validated (command in V) or ideal (command in N); default: "
+                     "rig_twin.toml's")
     rec.add_argument("--duration-s", type=float, default=20.0,
                      help="length of the recording in s (default 20; ignored with --base)")
     rec.add_argument("--command-rms", type=float, default=0.0,
@@ -193,14 +202,7 @@ def _record(args: argparse.Namespace) -> int:
             raise InputError(f"{option}: must be a finite number >= 0, got {value}")
     if args.seed < 0:
         raise InputError(f"--seed: must be >= 0, got {args.seed}")
-    options = {}
-    if args.plant in ("rig-twin", "rig-twin-pitch"):
-        options["occupant"] = None if args.occupant == "empty" else args.occupant
-        options["realism"] = args.twin
-    elif args.occupant != "model":
-        raise InputError(f"--occupant: {args.plant} has no occupant")
-    elif args.twin is not None:
-        raise InputError(f"--twin: {args.plant} is not the rig twin")
+    options = plant_options(args.plant, args)
     plant = build_plant(args.plant, **options)
     rng = np.random.default_rng(args.seed)
     if args.base:
@@ -230,3 +232,49 @@ def _record(args: argparse.Namespace) -> int:
     print(f"recorded {base.shape[0]} samples of {plant.name} ({', '.join(plant.sensor_names)}) "
           f"-> {args.out}")
     return 0
+
+
+def plant_options(name: str, args: argparse.Namespace) -> dict:
+    """The builder options of plant ``name`` from ``--plant-option KEY=VALUE`` (read by the
+    builder's annotation: :func:`design.controllers.registry.parse_option_text`) and the
+    aliases ``--occupant`` (occupant; empty: None) and ``--twin`` (realism), refused with one
+    line by a builder that has no such parameter; a required parameter left out is an error."""
+    from design.controllers.registry import parse_option_text
+    from design.plants import PLANT_KINDS
+
+    build = PLANT_KINDS[name].build
+    parameters = inspect.signature(build).parameters
+    try:
+        hints = typing.get_type_hints(build)
+    except Exception:  # an annotation a plug-in cannot resolve: its values stay text
+        hints = {}
+    open_ended = any(p.kind is p.VAR_KEYWORD for p in parameters.values())
+    named = [n for n, p in parameters.items() if p.kind in (p.POSITIONAL_OR_KEYWORD,
+                                                            p.KEYWORD_ONLY)]
+    options = {}
+    for item in args.plant_option or ():
+        key, equals, text = (part.strip() for part in item.partition("="))
+        if not equals or not key:
+            raise InputError(f"--plant-option: {item!r} is not KEY=VALUE")
+        if key in options:
+            raise InputError(f"--plant-option {key}: given twice")
+        if key not in named and not open_ended:
+            raise InputError(f"--plant-option {key}: {name} has no option {key!r} (its "
+                             f"options: {', '.join(named) or 'none'})")
+        options[key] = parse_option_text(hints.get(key, str), text, f"--plant-option {key}")
+    for flag, key, value, refusal in (
+            ("--occupant", "occupant", args.occupant, "has no occupant"),
+            ("--twin", "realism", args.twin, "has no realism (not a rig twin)")):
+        if value is None:
+            continue
+        if key not in named:
+            raise InputError(f"{flag}: {name} {refusal}")
+        if key in options:
+            raise InputError(f"{flag}: {key} is given twice ({flag} and --plant-option)")
+        options[key] = None if value == "empty" else value
+    missing = [n for n in named if parameters[n].default is inspect.Parameter.empty
+               and n not in options]
+    if missing:
+        raise InputError(f"--plant {name}: needs --plant-option {missing[0]}=... (its required "
+                         f"options: {', '.join(missing)})")
+    return options

@@ -18,9 +18,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p = subparsers.add_parser(
         "robustness", help="map a controller's attenuation and divergence over gain and "
-        "phase errors of the secondary path")
-    p.add_argument("--controller", required=True, help="CONTROLLER.json to run (reset "
-                   "before each point)")
+        "phase errors of the secondary path", allow_abbrev=False)
+    p.add_argument("--controller-file", required=True, metavar="CONTROLLER.json",
+                   help="CONTROLLER.json to run (reset before each point); --controller is a "
+                   "kind in every other sub-command, here the file is --controller-file")
     p.add_argument("--plant", help=f"a registered plant ({', '.join(PLANT_KINDS)}) or a "
                    "PLANT.toml of identified paths (default: the scenario's plant)")
     p.add_argument("--scenario", required=True, help="a shipped scenario or a SCENARIO.toml "
@@ -68,7 +69,7 @@ def _robustness(args: argparse.Namespace) -> int:
         bars[0].update(1)
 
     try:
-        result = robustness_map(args.controller, args.plant, args.scenario, gains, phases,
+        result = robustness_map(args.controller_file, args.plant, args.scenario, gains, phases,
                                 args.seed, args.duration_s, progress)
     finally:
         for bar in bars:

@@ -131,7 +131,7 @@ def test_the_first_order_edge():
 
 def test_the_cli_writes_the_map_and_the_plot(files, tmp_path, capsys):
     out, plot = tmp_path / "ROBUST.json", tmp_path / "ROBUST.png"
-    code = main(["robustness", "--controller", str(files["controller"]), "--plant",
+    code = main(["robustness", "--controller-file", str(files["controller"]), "--plant",
                  str(files["plant"]), "--scenario", str(files["scenario"]), "--gain-error-db",
                  "-6:0:6", "--phase-error-deg", "-120,0,120", "--seed", "2", "--duration-s", "8",
                  "--out", str(out), "--plot", str(plot)])
@@ -187,7 +187,7 @@ def _bad(capsys, argv, *files):
 
 def test_bad_inputs_are_one_line_and_write_nothing(files, tmp_path, capsys):
     out, plot = tmp_path / "R.json", tmp_path / "R.png"
-    base = ["robustness", "--controller", str(files["controller"]), "--plant",
+    base = ["robustness", "--controller-file", str(files["controller"]), "--plant",
             str(files["plant"]), "--scenario", str(files["scenario"]), "--out", str(out),
             "--plot", str(plot)]
     cases = [
@@ -202,12 +202,12 @@ def test_bad_inputs_are_one_line_and_write_nothing(files, tmp_path, capsys):
     for extra, needle in cases:
         assert needle in _bad(capsys, base + extra, out, plot)
     missing = tmp_path / "missing.json"
-    assert "missing.json" in _bad(capsys, ["robustness", "--controller", str(missing),
+    assert "missing.json" in _bad(capsys, ["robustness", "--controller-file", str(missing),
                                            "--plant", str(files["plant"]), "--scenario",
                                            str(files["scenario"]), "--out", str(out)], out)
     broken = tmp_path / "broken.json"
     broken.write_text("{\"schema_version\": 1")
-    _bad(capsys, ["robustness", "--controller", str(broken), "--plant", str(files["plant"]),
+    _bad(capsys, ["robustness", "--controller-file", str(broken), "--plant", str(files["plant"]),
                   "--scenario", str(files["scenario"]), "--out", str(out)], out)
     assert "unknown scenario" in _bad(capsys, [*base[:5], "--scenario", "nope", "--out",
                                                        str(out)], out)

@@ -110,11 +110,13 @@ def controller_kind(name: str, where: str = "controller") -> ControllerKind:
 
 
 def make_options(kind: ControllerKind, values: dict | None = None, where: str = "options",
-                 *, texts: dict[str, str] | None = None, **more) -> Any:
+                 *, texts: dict[str, str] | None = None, sources: dict[str, str] | None = None,
+                 **more) -> Any:
     """Build ``kind``'s options dataclass from a mapping (e.g. CONTROLLER.json's
     ``design.options``), keyword values and ``texts`` (command-line ``KEY=VALUE`` strings,
-    parsed by the field's type: :func:`parse_option_text`); unknown names are an InputError
-    listing the kind's options; lists become tuples."""
+    parsed by the field's type: :func:`parse_option_text`; ``sources`` names where each was
+    given, for the messages, default ``where KEY``); unknown names are an InputError listing
+    the kind's options; lists become tuples."""
     fields = option_fields(kind.options)
     given = {**(values or {}), **more}
     unknown = sorted(set(given).union(texts or {}) - set(fields))
@@ -122,7 +124,8 @@ def make_options(kind: ControllerKind, values: dict | None = None, where: str = 
         raise InputError(f"{where}: {kind.name} has no option {unknown[0]!r} "
                          f"(its options: {', '.join(sorted(fields))})")
     for name, text in (texts or {}).items():
-        given[name] = parse_option_text(fields[name][0], text, f"{where} {name}")
+        label = (sources or {}).get(name, f"{where} {name}")
+        given[name] = parse_option_text(fields[name][0], text, label)
     converted = {k: tuple(v) if isinstance(v, list) else v for k, v in given.items()}
     return kind.options(**converted)
 

@@ -384,7 +384,7 @@ def robustness_map(controller: Controller | str | os.PathLike, plant: str | None
     scn = resolve_scenario(scenario, plant)
     the_plant = scenario_plant(scn)
     if the_plant.fs_hz != ctrl.fs_hz:
-        raise InputError(f"--controller: designed at {ctrl.fs_hz:g} Hz, plant "
+        raise InputError(f"--controller-file: designed at {ctrl.fs_hz:g} Hz, plant "
                          f"{the_plant.name} runs at {the_plant.fs_hz:g} Hz")
     target = float(scn.segments[0].frequencies_hz[0])
     if not 0.0 < target < 0.5 * the_plant.fs_hz:
