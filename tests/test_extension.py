@@ -121,3 +121,21 @@ def test_new_kind_and_plant_design_benchmark_export_runtime(registered, tmp_path
     runtime = Runtime.load(path)
     error = np.linspace(-1.0, 1.0, 50)
     np.testing.assert_array_equal(runtime.run(error), np.clip(-gain * error, -100.0, 100.0))
+
+
+def test_new_kind_and_plant_reach_the_command_line_and_the_schema(registered, tmp_path, capsys):
+    from activeseat.cli import main
+    from design.export import schema
+
+    with pytest.raises(SystemExit):
+        main(["design", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "toy-gain (proportional feedback (an example kind)): loop_gain=float (5.0)" in text
+    rule = next(r for r in schema()["allOf"]
+                if r["if"]["properties"]["controller"]["const"] == "toy-gain")
+    assert rule["then"]["properties"]["design"]["properties"]["options"]["properties"][
+        "loop_gain"] == {"type": "number", "default": 5.0}
+    out = tmp_path / "toy.csv"
+    assert main(["record", "--plant", "toy-plant", "--base-rms", "1", "--duration-s", "0.2",
+                 "--out", str(out)]) == 0
+    assert "recorded 200 samples of toy-plant" in capsys.readouterr().out
