@@ -4,6 +4,7 @@ the shipped schema file and the command line agree with them."""
 import argparse
 import dataclasses
 import json
+import re
 
 import numpy as np
 import pytest
@@ -12,7 +13,8 @@ from activeseat.cli import build_parser
 from design.benchmark import controller_names, design_for
 from design.controllers import CONTROLLER_KINDS, kinds
 from design.controllers.controller_dispatch import BUILTIN_CODES, controller_kernel
-from design.controllers.schema_gen import schema_text
+from design.controllers.registry import parse_option_text
+from design.controllers.schema_gen import schema_text, with_kinds
 from design.export import SCHEMA_PATH, schema
 from design.plants import PLANT_KINDS, build_plant
 from design.plants.plant_dispatch import BUILTIN_CODES as PLANT_CODES
@@ -137,3 +139,42 @@ def test_every_command_line_option_has_a_help_line():
                for name, subparser in sub.choices.items() for action in subparser._actions
                if not isinstance(action, argparse._HelpAction) and not action.help]
     assert missing == []
+
+
+@pytest.mark.parametrize("annotation, text, value", [
+    (float, "2.5", 2.5), (int, "7", 7), (bool, "true", True), (bool, "off", False),
+    (str, "newton", "newton"), (float | None, "none", None),
+    (tuple[float, ...] | None, "6,12", (6.0, 12.0)), (tuple[float, ...] | None, "6", (6.0,)),
+    (tuple[float, float, float] | None, "1,70,2", (1.0, 70.0, 2.0)),
+    (float | tuple[float, ...] | str | None, "1e-3", 1e-3),
+    (float | tuple[float, ...] | str | None, "1e-3,5e-4", (1e-3, 5e-4)),
+    (float | tuple[float, ...] | str | None, "table-8.1-offline", "table-8.1-offline"),
+])
+def test_option_texts_are_read_by_the_field_type(annotation, text, value):
+    parsed = parse_option_text(annotation, text, "--option x")
+    assert parsed == value and type(parsed) is type(value)
+
+
+@pytest.mark.parametrize("annotation, text, fragment", [
+    (float, "fast", "is not a number"), (int, "2.5", "is not an integer"),
+    (bool, "maybe", "is not true/false"), (float, "nan", "is not a number"),
+    (tuple[float, float, float] | None, "1,2", "is not a comma list of 3 numbers or none"),
+])
+def test_option_texts_of_the_wrong_type_are_one_line_errors(annotation, text, fragment):
+    with pytest.raises(InputError, match=rf"^--option x: '{re.escape(text)}' {fragment}"):
+        parse_option_text(annotation, text, "--option x")
+
+
+def test_a_kind_brings_its_own_schema_definitions():
+    base = {"properties": {"controller": {}}, "$defs": {"numbers": {"type": "array"}}}
+    kind = dataclasses.replace(CONTROLLER_KINDS["ffpi"], name="own-defs", coefficients_schema={
+        "$defs": {"gains": {"type": "array", "items": {"type": "number"}}},
+        "type": "object", "properties": {"k": {"$ref": "#/$defs/gains"}}})
+    document = with_kinds(base, [kind])
+    assert document["$defs"]["gains"] == {"type": "array", "items": {"type": "number"}}
+    assert "$defs" not in document["allOf"][0]["then"]["properties"]["coefficients"]
+    assert document["properties"]["controller"]["enum"] == ["own-defs"]
+    clash = dataclasses.replace(kind, name="clash", coefficients_schema={
+        "$defs": {"numbers": {"type": "object"}}})
+    with pytest.raises(ValueError, match="'numbers' differs"):
+        with_kinds(base, [clash])
