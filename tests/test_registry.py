@@ -166,15 +166,17 @@ def test_option_texts_of_the_wrong_type_are_one_line_errors(annotation, text, fr
 
 
 def test_a_kind_brings_its_own_schema_definitions():
-    base = {"properties": {"controller": {}}, "$defs": {"numbers": {"type": "array"}}}
+    def base():
+        return {"properties": {"controller": {}}, "$defs": {"numbers": {"type": "array"}}}
+
     kind = dataclasses.replace(CONTROLLER_KINDS["ffpi"], name="own-defs", coefficients_schema={
         "$defs": {"gains": {"type": "array", "items": {"type": "number"}}},
         "type": "object", "properties": {"k": {"$ref": "#/$defs/gains"}}})
-    document = with_kinds(base, [kind])
+    document = with_kinds(base(), [kind])
     assert document["$defs"]["gains"] == {"type": "array", "items": {"type": "number"}}
     assert "$defs" not in document["allOf"][0]["then"]["properties"]["coefficients"]
     assert document["properties"]["controller"]["enum"] == ["own-defs"]
     clash = dataclasses.replace(kind, name="clash", coefficients_schema={
         "$defs": {"numbers": {"type": "object"}}})
     with pytest.raises(ValueError, match="'numbers' differs"):
-        with_kinds(base, [clash])
+        with_kinds(base(), [clash])

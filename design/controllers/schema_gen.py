@@ -108,9 +108,8 @@ def _add_defs(document: dict, defs: dict, kind: ControllerKind) -> None:
 
 
 def with_kinds(document: dict, kinds) -> dict:
-    """``document`` (a controller schema) with ``kinds`` added (enum, rule and ``$defs``) where
-    the enum lacks them; returns a new dict."""
-    document = copy.deepcopy(document)
+    """Add ``kinds`` (enum, rule and ``$defs``) to ``document`` (a controller schema, changed
+    in place) where its enum lacks them; return it."""
     enum = document["properties"]["controller"].setdefault("enum", [])
     rules = document.setdefault("allOf", [])
     for kind in kinds:
