@@ -35,7 +35,8 @@ from scipy.optimize import least_squares
 
 from fitting.compare import target_data
 from fitting.compiled import CACHE_ENV
-from fitting.fit import FitProblem, start_points
+from fitting.fit import start_points
+from fitting.fit_problem import FitProblem
 from fitting.models import load_model
 
 

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from fitting.data import ResponseData, read_response_csv
 from fitting.fit import FitResult, fit_model
-from fitting.gof import gof_table, mean_gof
-from fitting.models import load_model, reference_gof, table_3_5_models, thesis_parameters
+from fitting.gof import gof_table, mean_gof, reference_gof, table_3_5_models
+from fitting.models import load_model, thesis_parameters
 from seatbase.errors import InputError
 from seatbase.shipped import dataset_path
 

@@ -13,7 +13,8 @@ import numpy as np
 
 from fitting.data import FUNCTIONS, ResponseData
 from fitting.gof import aligned_phase_deg
-from fitting.models import ModelSpec, frequency_response
+from fitting.model_response import frequency_response
+from fitting.models import ModelSpec
 
 UNITS = {"stht": "STHT (1)", "dpmi": "DPMI (N s/m)", "apm": "APM (kg)"}
 

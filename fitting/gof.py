@@ -4,6 +4,7 @@
 the computed values. The mean is taken in absolute value because the mean of a phase curve can
 be negative (STHT and APM phase). A model phase is unwrapped along frequency and shifted by the
 multiple of 360 degrees that brings it closest to the data (one shift for the whole curve).
+The thesis's own GOF of each model, Table 3.5, is the reference (:func:`reference_gof`).
 """
 
 from __future__ import annotations
@@ -11,9 +12,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
+import pandas as pd
 
 from fitting.data import GOF_KEYS, ResponseData
-from fitting.models import ModelSpec, frequency_response
+from fitting.model_response import frequency_response
+from fitting.models import ModelSpec
+from seatbase.errors import InputError
+from seatbase.shipped import datasets_dir
 
 
 def gof(measured: np.ndarray, computed: np.ndarray) -> float:
@@ -123,3 +128,47 @@ def mean_gof(table: Mapping[str, float | None]) -> float:
         The mean GOF (fraction).
     """
     return float(np.mean([v for v in table.values() if v is not None]))
+
+
+def table_3_5_models(direction: str) -> tuple[str, ...]:
+    """The library models of Table 3.5's ``direction`` block, in the table's order.
+
+    Parameters
+    ----------
+    direction : str
+        ``"vertical"`` or ``"fore-and-aft"``.
+
+    Returns
+    -------
+    tuple of str
+        The model names (empty for an unknown direction).
+    """
+    frame = pd.read_csv(datasets_dir() / "table_3_5_gof.csv")
+    return tuple(frame.loc[frame["direction"] == direction, "model"])
+
+
+def reference_gof(name: str) -> dict[str, float | None]:
+    """Table 3.5 GOF of a library model as fractions (None where the table prints "~").
+
+    Parameters
+    ----------
+    name : str
+        A model of Table 3.5.
+
+    Returns
+    -------
+    dict of str to float or None
+        The six GOF keys (``stht_mag`` ... ``apm_phase``) -> printed GOF / 100.
+
+    Raises
+    ------
+    InputError
+        If the model has no row in Table 3.5.
+    """
+    frame = pd.read_csv(datasets_dir() / "table_3_5_gof.csv")
+    rows = frame[frame["model"] == name]
+    if rows.empty:
+        raise InputError(f"model '{name}' has no row in Table 3.5")
+    row = rows.iloc[0]
+    keys = ("stht_mag", "stht_phase", "dpmi_mag", "dpmi_phase", "apm_mag", "apm_phase")
+    return {k: (None if pd.isna(row[k]) else float(row[k]) / 100.0) for k in keys}

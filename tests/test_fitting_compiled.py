@@ -7,7 +7,8 @@ import pytest
 
 import fitting.compiled
 from fitting.compiled import compiled
-from fitting.fit import FitProblem, start_points
+from fitting.fit import start_points
+from fitting.fit_problem import FitProblem
 from fitting.models import load_model
 from seatbase.shipped import dataset_path
 from tests.test_fitting_fit import TRUE_3DOF, synthetic

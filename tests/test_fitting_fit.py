@@ -9,7 +9,9 @@ import pytest
 from fitting.compare import target_data
 from fitting.data import GOF_KEYS, ResponseData
 from fitting.fit import fit_model, start_points
-from fitting.models import frequency_response, load_model, reference_gof
+from fitting.gof import reference_gof
+from fitting.model_response import frequency_response
+from fitting.models import load_model
 from seatbase.shipped import dataset_path
 
 GOLDEN = Path(__file__).parent / "golden" / "gan2015_vertical_joint_mean.json"

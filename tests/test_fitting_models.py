@@ -6,18 +6,9 @@ import pytest
 
 from fitting.compare import compare_models, target_data
 from fitting.data import GOF_KEYS
-from fitting.fit import _response_real
-from fitting.gof import aligned_phase_deg, gof, gof_table
-from fitting.models import (
-    assemble,
-    frequency_response,
-    library,
-    load_model,
-    mechanical_system,
-    reference_gof,
-    table_3_5_models,
-    thesis_parameters,
-)
+from fitting.gof import aligned_phase_deg, gof, gof_table, reference_gof, table_3_5_models
+from fitting.model_response import assemble, frequency_response, mechanical_system, response_real
+from fitting.models import library, load_model, thesis_parameters
 
 VERTICAL_REPRODUCTION = {  # Table 3.4 parameters on Table 3.1, in %
     "stht_mag": 90.3, "stht_phase": 84.0, "dpmi_mag": 82.5,
@@ -81,7 +72,7 @@ def test_casadi_response_equals_numpy_response(name):
     spec = load_model(name)
     p = thesis_parameters(name)
     w = ca.SX.sym("w")
-    fn = ca.Function("r", [w], [_response_real(assemble(spec, p, zero=ca.SX(0)), w)])
+    fn = ca.Function("r", [w], [response_real(assemble(spec, p, zero=ca.SX(0)), w)])
     for f in (0.7, 4.5, 13.0):
         got = np.asarray(fn(2 * np.pi * f)).ravel()
         ref = frequency_response(spec, p, np.array([f]))

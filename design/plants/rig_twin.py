@@ -233,7 +233,8 @@ def model_occupant(parameters: dict | None = None, config: dict | None = None) -
     Occupant
         The model's :class:`fitting.models.MechanicalSystem`, named after the model.
     """
-    from fitting.models import load_model, mechanical_system
+    from fitting.model_response import mechanical_system
+    from fitting.models import load_model
     from seatbase.shipped import dataset_path
 
     occ = (config or load_rig_parameters())["occupant"]
