@@ -15,7 +15,7 @@ from design.closed_loop_multichannel import (
 from design.controllers import design_controller
 from design.plants import build_plant
 from design.plants.bounce_pitch_kernel import XS_TH, XS_VTH, XS_VZ, XS_Z
-from design.plants.rig_twin import load_rig_parameters
+from design.plants.rig_twin_setup import load_rig_parameters
 from design.power import actuator_probe, actuator_signals, drive_power, electrical_power_w
 from seatbase.errors import InputError
 

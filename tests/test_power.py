@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from design.plants.rig_twin import load_rig_parameters
+from design.plants.rig_twin_setup import load_rig_parameters
 from design.power import DrivePower, drive_power, electrical_power_w, idle_power_w
 from seatbase.errors import InputError
 

@@ -184,7 +184,7 @@ def test_calibrate_options_are_exclusive(capsys):
 
 
 def test_shipped_online_time_constant_is_the_derived_one():
-    from design.plants.rig_twin import load_rig_parameters
+    from design.plants.rig_twin_setup import load_rig_parameters
     from design.plants.twin_validation import derive_online_time_constant_s
 
     shipped = load_rig_parameters()["validated"]["online_time_constant_s"]

@@ -32,21 +32,7 @@ from design.plants.bounce_pitch_kernel import (
     misc_offset,
     state_size,
 )
-from design.plants.rig_twin import (
-    IDENTIFICATION_COMMAND_RMS_N,
-    _check_seat_couplings,
-    _mass_schedule,
-    _realism_parameters,
-    _scalar_parameters,
-    checked_realism,
-    head_vector,
-    load_rig_parameters,
-    plant_fields,
-    read_toml,
-    resolved_occupant,
-    sensor_volts_per_m_s2,
-    xpc_variance_v2,
-)
+from design.plants.rig_twin import IDENTIFICATION_COMMAND_RMS_N, checked_realism, plant_fields
 from design.plants.rig_twin_kernel import (
     RP_CV,
     RP_DAC_MAX,
@@ -59,6 +45,19 @@ from design.plants.rig_twin_kernel import (
     RP_MS,
     RP_NSUB,
     RP_TAUACT,
+)
+from design.plants.rig_twin_params import _scalar_parameters, head_vector
+from design.plants.rig_twin_realism import (
+    _realism_parameters,
+    sensor_volts_per_m_s2,
+    xpc_variance_v2,
+)
+from design.plants.rig_twin_setup import (
+    _check_seat_couplings,
+    _mass_schedule,
+    load_rig_parameters,
+    read_toml,
+    resolved_occupant,
 )
 from design.plants.shaker_table import table_parameters
 from seatbase.errors import InputError

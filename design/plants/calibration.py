@@ -8,7 +8,8 @@ import math
 import numpy as np
 
 from design.plants.base import Plant
-from design.plants.rig_twin import RIG_TWIN_TOML, load_rig_parameters, rig_twin
+from design.plants.rig_twin import rig_twin
+from design.plants.rig_twin_setup import RIG_TWIN_TOML, load_rig_parameters
 from seatbase.units import GRAVITY_M_S2
 
 

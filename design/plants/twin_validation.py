@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from design import metrics
-from design.plants.rig_twin import load_rig_parameters
+from design.plants.rig_twin_setup import load_rig_parameters
 from design.scenarios import Scenario, Segment, get_scenario
 from seatbase.units import GRAVITY_M_S2 as G
 
