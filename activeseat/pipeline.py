@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from activeseat.report import headline_findings, render_report, report_sections
+from activeseat.report import render_report
+from activeseat.report_sections import headline_findings, report_sections
 from design import benchmark
 from design.benchmark.identification import IDENT_DURATION_S
 from design.benchmark.run_plots import write_plots

@@ -79,7 +79,7 @@ def test_report_is_self_contained_and_quotes_this_runs_numbers(quick_run):
 
 
 def test_headline_verdicts_follow_from_the_records(quick_run):
-    from activeseat.report import headline_findings
+    from activeseat.report_sections import headline_findings
 
     _, out = quick_run
     summary = json.loads((out / "summary.json").read_text())

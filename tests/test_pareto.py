@@ -58,7 +58,7 @@ def test_share_at_power_interpolates_on_the_front():
 
 def test_effort_weight_sweep_on_the_validated_twin(tmp_path):
     from activeseat.pipeline import run_pareto_stage
-    from activeseat.report import _pareto_section
+    from activeseat.report_sections import _pareto_section
 
     stage = run_pareto_stage(tmp_path, quick=False)
     assert stage["failed"] == 0 and stage["cases"] == 20
