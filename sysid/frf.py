@@ -12,13 +12,23 @@ Two estimators, chosen by the excitation:
   var H = |H|^2 (var Y / |Y|^2 + var U / |U|^2 - 2 Re(cov(Y, U) / (Y conj U))).
   Only excited lines (input power at most ``EXCITED_DB`` below the strongest line and 10 times
   its own noise variance) are kept. No Welch segment is involved, so there is no leakage.
-- **Welch** (random excitation): H1 of ``sysid.spectra.frf_estimates`` with the variance
-  |H1|^2 (1 - gamma^2) / (n_d gamma^2) (Bendat and Piersol, *Random Data*, eq. 9.90), n_d the
-  number of averages.
+- **Local polynomial** (random excitation, the default): ``sysid.local_polynomial`` on the
+  DFT of the whole record, which removes the leakage of the aperiodic record and gives the
+  FRF's variance per line from the local residuals.
+- **Welch** (random excitation with a Welch segment asked for): H1 of
+  ``sysid.spectra.frf_estimates`` with the variance |H1|^2 (1 - gamma^2) / (n_d gamma^2)
+  (Bendat and Piersol, *Random Data*, eq. 9.90), n_d the number of averages; the Hann window
+  smears lightly damped resonances.
 
 Without a band the excited band is found from the input spectrum: the lowest to the highest
-excited line (periodic) or bin with input PSD within ``EXCITED_DB`` of its 99th percentile
-(Welch). A given band must lie inside Nyquist and be at least half covered by the excited band.
+excited line (periodic) or line/bin whose input power (local polynomial: the running mean of
+|U(k)|^2 over ``SMOOTH_LINES`` lines) is within ``EXCITED_DB`` of its 99th percentile; the
+local polynomial band then ends at ``DETERMINED_MARGIN`` times the highest frequency where the
+running median of |H|^2 / var H - 1 (the largest over the outputs; E|H_hat|^2 = |H|^2 +
+var H) is at least ``MIN_SNR``: above it
+the FRF is below its own noise and holds nothing to fit (the band source is still
+``detected``). A given band must lie inside Nyquist and be at least half covered by the
+excited band.
 """
 
 from __future__ import annotations
@@ -26,14 +36,19 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import ndimage
 
 from seatbase.errors import InputError
+from sysid.local_polynomial import DEGREE, HALF_WIDTH, lpm_frf
 from sysid.spectra import frf_estimates
 
 EXCITED_DB = 40.0
 PERIODIC_MISMATCH = 0.1
 MIN_PERIOD_SAMPLES = 16
 TRANSIENT_RATIO = 2.0
+SMOOTH_LINES = 101
+MIN_SNR = 10.0
+DETERMINED_MARGIN = 1.25
 
 
 @dataclass(frozen=True)
@@ -42,7 +57,8 @@ class MeasuredFrf:
 
     ``frequency_hz`` (n_f,); ``h`` (n_out, n_f) complex, output unit per input unit;
     ``variance`` (n_out, n_f): E|H_hat - H|^2 of each value; ``band_hz`` the band used and
-    ``band_source`` ``"given"`` or ``"detected"``; ``estimator`` ``"periodic"`` or ``"welch"``;
+    ``band_source`` ``"given"`` or ``"detected"``; ``estimator`` ``"periodic"``,
+    ``"local-polynomial"`` or ``"welch"``;
     ``settings`` how it was computed (periods used, period_s, segment_s, ...).
     """
 
@@ -226,6 +242,29 @@ def welch_frf(u, y, fs_hz: float, band_hz=None, segment_s: float | None = None,
                        "welch", settings)
 
 
+def local_polynomial_frf(u, y, fs_hz: float, band_hz=None, where: str = "record"
+                         ) -> MeasuredFrf:
+    """Local polynomial FRF of ``u`` to the rows of ``y`` on the excited band, with its
+    variance (module docstring)."""
+    u = np.asarray(u, float)
+    y = _as_outputs(y)
+    f, h, var_h, _, power = lpm_frf(u, y, fs_hz)
+    level = ndimage.uniform_filter1d(power, SMOOTH_LINES, mode="nearest")
+    excited = level >= np.percentile(level, 99) * 10 ** (-EXCITED_DB / 10)
+    if band_hz is None:
+        snr = ndimage.median_filter(np.max(np.abs(h) ** 2 / var_h, axis=0), SMOOTH_LINES,
+                                    mode="nearest")
+        determined = np.flatnonzero(excited & (snr >= 1 + MIN_SNR))
+        if determined.size:
+            excited &= f <= min(DETERMINED_MARGIN * f[determined[-1]], f[excited].max())
+    band, source = _choose_band(f[excited], band_hz, fs_hz, where)
+    keep = excited & (f >= band[0]) & (f <= band[1])
+    settings = {"degree": DEGREE, "half_width_lines": HALF_WIDTH, "resolution_hz": fs_hz / u.size,
+                "lines": int(np.count_nonzero(keep))}
+    return MeasuredFrf(f[keep], h[:, keep], var_h[:, keep], band, source, "local-polynomial",
+                       settings)
+
+
 def measured_frf(u, y, fs_hz: float, band_hz=None, period_s: float | None = None,
                  segment_s: float | None = None, where: str = "record",
                  periods: slice | None = None) -> MeasuredFrf:
@@ -234,7 +273,8 @@ def measured_frf(u, y, fs_hz: float, band_hz=None, period_s: float | None = None
     ``period_s`` (s) forces the periodic estimator and must be a whole number of samples that
     divides the record; without it a period is looked for in ``u`` (``detect_period``) and,
     when one is found, the leading samples beyond a whole number of periods are dropped.
-    ``segment_s`` (s) is used only by the Welch estimator.
+    Random excitation gets the local polynomial estimator, or Welch when ``segment_s`` (s,
+    the Welch segment) is given.
     """
     u = np.asarray(u, float)
     y = _as_outputs(y)
@@ -257,4 +297,6 @@ def measured_frf(u, y, fs_hz: float, band_hz=None, period_s: float | None = None
                            estimate.band_hz, estimate.band_source, estimate.estimator,
                            {**estimate.settings, "period_source": "detected",
                             "leading_samples_dropped": start})
-    return welch_frf(u, y, fs_hz, band_hz, segment_s, where)
+    if segment_s is not None:
+        return welch_frf(u, y, fs_hz, band_hz, segment_s, where)
+    return local_polynomial_frf(u, y, fs_hz, band_hz, where)

@@ -31,7 +31,7 @@ FREQ_TOL = 0.01
 DAMP_TOL = 0.05
 CLUSTER_TOL = 0.004
 MIN_SHARE = 0.4
-MAX_DAMPING = 0.2
+MAX_DAMPING = 0.8
 
 
 @dataclass(frozen=True)
@@ -67,7 +67,9 @@ def _normal_blocks(f_hz, h, std, order):
         w = 1 / so
         x = w[:, None] * basis
         y = -(w * ho)[:, None] * basis
-        blocks.append((np.real(x.conj().T @ x), np.real(x.conj().T @ y), np.real(y.conj().T @ y)))
+        # Re(a^H b) = Re(a)^T Re(b) + Im(a)^T Im(b): real products are several times faster
+        xs, ys = np.vstack([x.real, x.imag]), np.vstack([y.real, y.imag])
+        blocks.append((xs.T @ xs, xs.T @ ys, ys.T @ ys))
     return blocks, ts
 
 
@@ -128,9 +130,9 @@ def lscf_diagram(f_hz, h, std, band_hz, max_order: int) -> StabilisationDiagram:
 def choose_poles(diagram: StabilisationDiagram, modes: int | None = None) -> PoleChoice:
     """Poles that are stable over many orders (module docstring).
 
-    With ``modes`` given, the ``modes`` clusters stable at the most orders are returned
-    (InputError if fewer exist); otherwise every cluster stable at ``MIN_SHARE`` of the orders.
-    Each pole is the median of its cluster.
+    Every cluster stable at ``MIN_SHARE`` of the orders at least (or, if none is, the most
+    stable one); with ``modes`` given, at most the ``modes`` most stable of them. Each pole is
+    the median of its cluster.
     """
     rows = [(fi, zi, n) for n, f, z, s in zip(diagram.orders, diagram.frequency_hz,
                                                diagram.damping, diagram.stable, strict=True)
@@ -150,15 +152,11 @@ def choose_poles(diagram: StabilisationDiagram, modes: int | None = None) -> Pol
     clusters = [part for c in clusters for part in _split(c)]
     share = np.array([len({r[2] for r in c}) for c in clusters]) / len(diagram.orders)
     rank = np.argsort(-share, kind="stable")
+    chosen = rank[share[rank] >= MIN_SHARE]
+    if chosen.size == 0:
+        chosen = rank[:1]
     if modes is not None:
-        if modes > len(clusters):
-            raise InputError(f"--modes {modes}: the stabilisation diagram shows only"
-                             f" {len(clusters)} stable poles in the band")
-        chosen = rank[:modes]
-    else:
-        chosen = rank[share[rank] >= MIN_SHARE]
-        if chosen.size == 0:
-            chosen = rank[:1]
+        chosen = chosen[:modes]
     chosen = sorted(chosen, key=lambda i: np.median([r[0] for r in clusters[i]]))
     f = np.array([np.median([r[0] for r in clusters[i]]) for i in chosen])
     z = np.array([np.median([r[1] for r in clusters[i]]) for i in chosen])

@@ -14,11 +14,15 @@ The poles are common to every output; the complex residues r_ok and the real res
 2. residues and residual terms by weighted linear least squares with the poles fixed (LSFD);
 3. refinement of everything by CasADi/IPOPT (exact derivatives) on the FRF error weighted by
    the inverse noise variance of each value, sum_ok |H_o(f_k) - H_ok|^2 / var H_ok, with bounds:
-   f_k inside the band, 1e-5 <= z_k <= ``lscf.MAX_DAMPING`` (stable, under-damped poles);
-4. standard uncertainties from the weighted Jacobian J of the optimum,
-   cov = s^2 (J^T J)^-1 with s^2 the cost per degree of freedom; a mode whose residues are
-   below 3 standard uncertainties at every output is not determined by the data (spurious)
-   and is dropped, and the rest refined again.
+   f_k inside the band, 1e-5 <= z_k <= ``lscf.MAX_DAMPING`` (stable, under-damped poles; the
+   bound is far above the damping of a seat with an occupant, zeta 0.05-0.4). With the FRF's
+   noise variances this is the frequency-domain maximum-likelihood estimate (Pintelon and
+   Schoukens 2012, chapter 9) for Gaussian FRF errors;
+4. standard uncertainties from the weighted Jacobian J of the optimum (Gauss-Newton Fisher
+   information), cov = s^2 (J^T J)^-1 with s^2 the cost per degree of freedom, and those of
+   the static gains -2 Re(r / lambda) to first order; a mode whose residues are below 3
+   standard uncertainties at every output is not determined by the data (spurious) and is
+   dropped, and the rest refined again.
 """
 
 from __future__ import annotations
@@ -90,7 +94,8 @@ class ModalModel:
 @dataclass(frozen=True)
 class ModalIdentification:
     """Result of ``identify_modes``: the refined ``model``, the standard uncertainties of its
-    ``frequency_hz`` and ``damping`` (``frequency_std_hz``, ``damping_std``), the LSCF
+    ``frequency_hz`` and ``damping`` (``frequency_std_hz``, ``damping_std``) and of each
+    mode's static gain per output (``gain_std``, (n_out, n_modes)), the LSCF
     ``diagram`` and its ``choice``, the weighted cost per degree of freedom
     (``cost_per_dof``, about 1 when the model explains the FRFs down to their noise), and the
     number of modes dropped as not determined (``dropped``)."""
@@ -98,6 +103,7 @@ class ModalIdentification:
     model: ModalModel
     frequency_std_hz: np.ndarray
     damping_std: np.ndarray
+    gain_std: np.ndarray
     diagram: lscf.StabilisationDiagram
     choice: lscf.PoleChoice
     cost_per_dof: float
@@ -186,7 +192,9 @@ def _refine(frf: MeasuredFrf, start: ModalModel):
     s2 = float(sol["f"]) / dof
     cov = s2 * np.linalg.pinv(jac.T @ jac)
     std = np.sqrt(np.maximum(np.diag(cov), 0))
-    residues, high, low, significance = [], [], [], []
+    residues, high, low, significance, gain_std = [], [], [], [], []
+    fk, zk = start.frequency_hz * xs[:k], xs[k : 2 * k]
+    lam, dlam = _pole_derivatives(fk, zk)
     for o in range(n_out):
         base = 2 * k + o * (2 * k + 2)
         r = scale_r[o] * (xs[base : base + k] + 1j * xs[base + k : base + 2 * k])
@@ -195,9 +203,27 @@ def _refine(frf: MeasuredFrf, start: ModalModel):
         significance.append(np.abs(r) / np.maximum(sr, np.finfo(float).tiny))
         high.append(scale_h[o] * xs[base + 2 * k])
         low.append(scale_h[o] * w.min() ** 2 * xs[base + 2 * k + 1])
-    model = ModalModel(start.frequency_hz * xs[:k], xs[k : 2 * k], np.array(residues),
-                       np.array(high), np.array(low))
-    return model, start.frequency_hz * std[:k], std[k : 2 * k], s2, np.array(significance)
+        stds = []
+        for m in range(k):
+            # static gain -2 Re(r / lambda): gradient in the scaled (f, z, Re r, Im r)
+            dg = 2 * r[m] / lam[m] ** 2
+            grad = np.array([np.real(dg * dlam[0, m]) * start.frequency_hz[m],
+                             np.real(dg * dlam[1, m]), -2 * np.real(1 / lam[m]) * scale_r[o],
+                             2 * np.imag(1 / lam[m]) * scale_r[o]])
+            idx = [m, k + m, base + m, base + k + m]
+            stds.append(float(np.sqrt(max(grad @ cov[np.ix_(idx, idx)] @ grad, 0.0))))
+        gain_std.append(stds)
+    model = ModalModel(fk, zk, np.array(residues), np.array(high), np.array(low))
+    return (model, start.frequency_hz * std[:k], std[k : 2 * k], np.array(gain_std), s2,
+            np.array(significance))
+
+
+def _pole_derivatives(frequency_hz, damping):
+    """Poles lambda (K,) and their derivatives in (f, z), (2, K)."""
+    w = 2 * np.pi * frequency_hz
+    root = np.sqrt(1 - damping**2)
+    lam = -damping * w + 1j * w * root
+    return lam, np.stack([2 * np.pi * (-damping + 1j * root), w * (-1 - 1j * damping / root)])
 
 
 def identify_modes(frf: MeasuredFrf, modes: int | None = None,
@@ -209,7 +235,7 @@ def identify_modes(frf: MeasuredFrf, modes: int | None = None,
     frf : MeasuredFrf
         FRFs of one input to one or more outputs on the band, with variances.
     modes : int, optional
-        Number of modes; default: chosen by the stabilisation diagram.
+        Most modes to keep (a cap on the stabilisation diagram's choice); default no cap.
     max_order : int, optional
         Highest LSCF order (default: twice the number of lines divided by 3, at most 80).
     """
@@ -224,9 +250,9 @@ def identify_modes(frf: MeasuredFrf, modes: int | None = None,
     model = lsfd(frf, choice.frequency_hz, choice.damping)
     dropped = 0
     while True:
-        model, f_std, z_std, s2, significance = _refine(frf, model)
+        model, f_std, z_std, g_std, s2, significance = _refine(frf, model)
         weak = np.all(significance < SIGNIFICANCE, axis=0)
-        if modes is not None or not weak.any() or weak.all():
+        if not weak.any() or weak.all():
             break
         keep = ~weak
         dropped += int(np.count_nonzero(weak))
@@ -235,4 +261,5 @@ def identify_modes(frf: MeasuredFrf, modes: int | None = None,
     order = np.argsort(model.frequency_hz)
     model = ModalModel(model.frequency_hz[order], model.damping[order],
                        model.residues[:, order], model.high, model.low)
-    return ModalIdentification(model, f_std[order], z_std[order], diagram, choice, s2, dropped)
+    return ModalIdentification(model, f_std[order], z_std[order], g_std[:, order], diagram,
+                               choice, s2, dropped)

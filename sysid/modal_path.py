@@ -1,21 +1,31 @@
 """The ``modal`` method of ``identify``: a PATH.json from a recording of a lightly damped path.
 
-The FRFs of the input to every output are measured on the excited band (``sysid.frf``), the
-modes identified with common poles (``sysid.modal_frf``), and the model validated on data it
-was not fitted to (``sysid.path_validation``): another record when one is given, else the last 30 %
-of the steady periods (periodic excitation, at least one) or of the samples (random
-excitation). FRF files (UFF 58) are identified directly, without validation.
+The FRFs of the input to every output are measured on the excited band (``sysid.frf``:
+periodic averaging, or the local polynomial method for random excitation), the modes
+identified with common poles (``sysid.modal_frf``: LSCF stabilisation, then the
+maximum-likelihood fit to the FRFs weighted by their variances), and the result refined a
+second way, by the time-domain output error from the same poles (``sysid.modal_oe``). Both
+models are validated on data they were not fitted to (``sysid.path_validation``): another
+record when one is given, else the last 30 % of the steady periods (periodic excitation, at
+least one) or of the samples (random excitation). The one that validates better (more outputs
+passing the residual tests, then the higher mean held-out fit) is kept; PATH.json
+``estimation.refinement`` names it (``frequency-ml`` or ``output-error``) and gives both
+candidates' scores. The uncertainties are those of the kept refinement. FRF files (UFF 58) are
+identified directly, without validation.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from seatbase.errors import InputError
 from seatbase.units import ratio_unit
-from sysid import modal
+from sysid import modal, modal_oe
 from sysid.frf import MeasuredFrf, measured_frf
-from sysid.modal_frf import ModalIdentification, identify_modes
+from sysid.modal_frf import ModalIdentification, ModalModel, identify_modes
+from sysid.modal_oe import refine_output_error
 from sysid.path_validation import periodic_validation, time_validation
 from sysid.paths import PathModel
 from sysid.timeseries import Recording
@@ -23,24 +33,39 @@ from sysid.timeseries import Recording
 HOLDOUT_FRACTION = 0.3
 
 
-def _taps(ident: ModalIdentification, fs_hz: float, taps: int | None, limit: int) -> np.ndarray:
-    m = ident.model
-    n = taps or modal.taps_needed(m.frequency_hz, m.damping, 0.0, fs_hz)
-    return m.taps(fs_hz, min(n, limit) if taps is None else n)
+@dataclass(frozen=True)
+class ModalFit:
+    """The refined ``model`` kept, its standard uncertainties (``frequency_std_hz``,
+    ``damping_std``, ``gain_std`` (n_out, n_modes)), the frequency-domain identification
+    ``ident`` (diagram, choice) and the ``refinement`` record for PATH.json."""
+
+    model: ModalModel
+    frequency_std_hz: np.ndarray
+    damping_std: np.ndarray
+    gain_std: np.ndarray
+    ident: ModalIdentification
+    refinement: dict
 
 
-def _path_model(ident: ModalIdentification, frf: MeasuredFrf, fs_hz: float, input_channel,
-                outputs, taps, units, checks, data_path, limit) -> PathModel:
-    m = ident.model
-    fir_taps = _taps(ident, fs_hz, taps, limit)
+def _taps(model: ModalModel, fs_hz: float, taps: int | None, limit: int) -> np.ndarray:
+    n = taps or modal.taps_needed(model.frequency_hz, model.damping, 0.0, fs_hz)
+    return model.taps(fs_hz, min(n, limit) if taps is None else n)
+
+
+def _path_model(fit: ModalFit, frf: MeasuredFrf, fs_hz: float, input_channel, outputs, taps,
+                units, checks, data_path, limit) -> PathModel:
+    m, ident = fit.model, fit.ident
+    fir_taps = _taps(m, fs_hz, taps, limit)
     gains = m.static_gains()
     modes = {
         "frequency_hz": m.frequency_hz.tolist(),
         "damping": m.damping.tolist(),
         "gain": gains[0].tolist(),
-        "frequency_std_hz": ident.frequency_std_hz.tolist(),
-        "damping_std": ident.damping_std.tolist(),
+        "frequency_std_hz": fit.frequency_std_hz.tolist(),
+        "damping_std": fit.damping_std.tolist(),
+        "gain_std": fit.gain_std[0].tolist(),
         "gain_by_output": {o: gains[i].tolist() for i, o in enumerate(outputs)},
+        "gain_std_by_output": {o: fit.gain_std[i].tolist() for i, o in enumerate(outputs)},
         "residue_re_by_output": {o: m.residues[i].real.tolist() for i, o in enumerate(outputs)},
         "residue_im_by_output": {o: m.residues[i].imag.tolist() for i, o in enumerate(outputs)},
         "residual_high_by_output": {o: float(m.high[i]) for i, o in enumerate(outputs)},
@@ -50,10 +75,11 @@ def _path_model(ident: ModalIdentification, frf: MeasuredFrf, fs_hz: float, inpu
     estimation = {"estimator": frf.estimator, "band_source": frf.band_source,
                   "lines": int(frf.frequency_hz.size), "cost_per_dof": ident.cost_per_dof,
                   "max_order": int(ident.diagram.orders[-1]), "modes_dropped": ident.dropped,
+                  **({"refinement": fit.refinement} if fit.refinement else {}),
                   **{k: v for k, v in frf.settings.items() if k != "lines"}}
-    fit = checks[0].fit_percent if checks else float("nan")
+    held_out = checks[0].fit_percent if checks else float("nan")
     return PathModel(
-        "modal", fs_hz, input_channel, outputs[0], fir_taps[0], modes, 0.0, fit,
+        "modal", fs_hz, input_channel, outputs[0], fir_taps[0], modes, 0.0, held_out,
         method="modal", data_path=data_path, outputs=tuple(outputs), units=units,
         band_hz=frf.band_hz, estimation=estimation,
         validation=[c.summary() for c in checks],
@@ -88,7 +114,7 @@ def identify_modal_path(recording: Recording, input_channel: str, outputs: list[
         if abs(other.fs_hz - fs) > 1e-9 * fs:
             raise InputError(f"{other.path}: sampled at {other.fs_hz:g} Hz, the identification"
                              f" record {where} at {fs:g} Hz")
-        estimate = full
+        estimate, used = full, u.size
     elif periodic:
         steady = len(full.settings["periods_used"])
         held = max(1, round(HOLDOUT_FRACTION * steady))
@@ -97,40 +123,74 @@ def identify_modal_path(recording: Recording, input_channel: str, outputs: list[
                              " (give --validation-data, or record more periods)")
         estimate = measured_frf(u, y, fs, full.band_hz, full.settings["period_s"], None, where,
                                 periods=slice(0, steady - held))
+        used = (full.settings.get("leading_samples_dropped", 0)
+                + full.settings["periods_used"][steady - held] * full.settings["period_samples"])
     else:
-        split = round((1 - HOLDOUT_FRACTION) * u.size)
-        estimate = measured_frf(u[:split], y[:, :split], fs, full.band_hz, None, segment_s,
+        used = round((1 - HOLDOUT_FRACTION) * u.size)
+        estimate = measured_frf(u[:used], y[:, :used], fs, full.band_hz, None, segment_s,
                                 where)
     estimate = MeasuredFrf(estimate.frequency_hz, estimate.h, estimate.variance,
                            estimate.band_hz, full.band_source, estimate.estimator,
                            estimate.settings)
     ident = identify_modes(estimate, modes)
-    limit = modal.MAX_TAPS
-    taps_all = _taps(ident, fs, taps, limit)
-    response = ident.model.frequency_response
+    oe = refine_output_error(u[:used], y[:, :used], fs, ident.model.frequency_hz,
+                             ident.model.damping, estimate.band_hz)
+    candidates = {
+        "frequency-ml": (ident.model, ident.frequency_std_hz, ident.damping_std,
+                         ident.gain_std),
+        "output-error": (ModalModel(oe.frequency_hz, oe.damping, oe.residues, oe.high,
+                                    np.zeros(len(outputs))),
+                         oe.frequency_std_hz, oe.damping_std, oe.gain_std),
+    }
+    checks = {name: _validate(c[0], full, u, y, fs, outputs, other, input_channel, used)
+              for name, c in candidates.items()}
+    chosen = max(checks, key=lambda name: _score(checks[name]))
+    model, f_std, z_std, g_std = candidates[chosen]
+    order = np.argsort(model.frequency_hz)
+    model = ModalModel(model.frequency_hz[order], model.damping[order],
+                       model.residues[:, order], model.high, model.low)
+    refinement = {"chosen": chosen,
+                  "candidates": {name: {"mean_fit_percent": _score(c)[1],
+                                        "outputs_passed": _score(c)[0],
+                                        "frequency_hz": candidates[name][0].frequency_hz.tolist(),
+                                        "damping": candidates[name][0].damping.tolist()}
+                                 for name, c in checks.items()},
+                  "output_error_cost_per_dof": oe.cost_per_dof,
+                  "output_error_iterations": oe.iterations}
+    units = _units(recording.units, input_channel, outputs)
+    return _path_model(ModalFit(model, f_std[order], z_std[order], g_std[:, order], ident,
+                                refinement), estimate, fs, input_channel, outputs, taps, units,
+                       checks[chosen], recording.path, modal.MAX_TAPS)
+
+
+def _score(checks) -> tuple[int, float]:
+    """(outputs whose residual tests passed, mean held-out fit %): larger is better."""
+    return (sum(c.passed for c in checks), float(np.mean([c.fit_percent for c in checks])))
+
+
+def _validate(model: ModalModel, full: MeasuredFrf, u, y, fs, outputs, other, input_channel,
+              used):
+    """Validation checks of ``model`` on the held-out data (module docstring)."""
+    periodic = full.estimator == "periodic"
+    response = model.frequency_response
+
+    def simulate(x):
+        return modal_oe.simulate(x, fs, model.frequency_hz, model.damping, model.residues,
+                                 model.high)
+
     if other is not None:
         uv = other.channel(input_channel)
         yv = np.array([other.channel(o) for o in outputs])
         period = full.settings.get("period_samples") if periodic else None
         if period and uv.size % period == 0 and uv.size // period >= 2:
-            checks = periodic_validation(outputs, uv[period:], yv[:, period:], fs,
-                                                    period, response, full.band_hz)
-        else:
-            checks = time_validation(outputs, uv, yv, fs, taps_all, full.band_hz,
-                                                round((1 - HOLDOUT_FRACTION) * uv.size))
-    elif periodic:
-        period = full.settings["period_samples"]
-        start = full.settings.get("leading_samples_dropped", 0)
-        first_held = full.settings["periods_used"][steady - held]
-        a = start + first_held * period
-        checks = periodic_validation(outputs, u[a:], y[:, a:], fs, period, response,
-                                                full.band_hz)
-    else:
-        checks = time_validation(outputs, u, y, fs, taps_all, full.band_hz,
-                                            round((1 - HOLDOUT_FRACTION) * u.size))
-    units = _units(recording.units, input_channel, outputs)
-    return _path_model(ident, estimate, fs, input_channel, outputs, taps, units, checks,
-                       recording.path, limit)
+            return periodic_validation(outputs, uv[period:], yv[:, period:], fs, period,
+                                       response, full.band_hz)
+        return time_validation(outputs, uv, yv, fs, simulate, full.band_hz,
+                               round((1 - HOLDOUT_FRACTION) * uv.size))
+    if periodic:
+        return periodic_validation(outputs, u[used:], y[:, used:], fs,
+                                   full.settings["period_samples"], response, full.band_hz)
+    return time_validation(outputs, u, y, fs, simulate, full.band_hz, used)
 
 
 def identify_frf_path(frf_file, modes: int | None = None, band_hz=None, fs_hz: float = 0.0,
@@ -157,8 +217,10 @@ def identify_frf_path(frf_file, modes: int | None = None, band_hz=None, fs_hz: f
     frf = MeasuredFrf(f[keep], h, std**2, band, "given" if band_hz else "file", "file",
                       {"file": frf_file.path})
     ident = identify_modes(frf, modes)
+    fit = ModalFit(ident.model, ident.frequency_std_hz, ident.damping_std, ident.gain_std,
+                   ident, {})
     fs = fs_hz or float(f"{2.5 * f.max():.9g}")
     outputs = list(frf_file.outputs)
     units = {"input": "", "outputs": frf_file.units, "gain": frf_file.units[outputs[0]]}
-    return _path_model(ident, frf, fs, frf_file.input or "input", outputs, taps, units, [],
+    return _path_model(fit, frf, fs, frf_file.input or "input", outputs, taps, units, [],
                        frf_file.path, modal.MAX_TAPS)

@@ -19,6 +19,14 @@ For every output:
 
 A test passes when its statistic is below its 99 % point. The residuals are e = y - y_hat over
 the whole spectrum: at lines without excitation the model predicts nothing, so e is the noise.
+
+Both residual tests assume white noise; measurement noise is coloured. Where a noise model can
+be had from data the model was not judged on, the residual is first prewhitened by it
+(Ljung, section 16.6): an AR(``NOISE_ORDER``) model A(q) e = eps fitted (Yule-Walker) to the
+noise alone, from the residual of the identification data (time validation) or from the
+period-to-period variation of the held-out periods (periodic validation, where the mean over
+the periods holds the response and the deviations from it hold only the noise). The tests then
+run on eps = A(q) e (and the input over the same samples); PATH.json names the noise model.
 """
 
 from __future__ import annotations
@@ -31,12 +39,15 @@ from scipy import linalg, signal, stats
 LAGS = 25
 BAND_99 = 2.5758
 RANK_TOL = 1e-6
+NOISE_ORDER = 10
 
 
 @dataclass(frozen=True)
 class OutputValidation:
     """Validation of one output: ``fit_percent``; whiteness and cross-correlation statistics
-    with their 99 % points; the correlations and their 99 % band (``band``)."""
+    with their 99 % points; the correlations and their 99 % band (``band``); the noise model
+    the residual was prewhitened with (``noise_model``: ``kind`` "ar" or "none", ``order``,
+    ``source``)."""
 
     output: str
     fit_percent: float
@@ -47,6 +58,7 @@ class OutputValidation:
     autocorrelation: np.ndarray
     cross_correlation: np.ndarray
     band: float
+    noise_model: dict
 
     @property
     def passed(self) -> bool:
@@ -63,7 +75,11 @@ class OutputValidation:
                 "input_residual": {"statistic": self.cross_statistic,
                                    "limit_99": self.cross_limit,
                                    "passed": self.cross_statistic <= self.cross_limit},
-                "lags": LAGS, "band_99": float(self.band), "passed": self.passed}
+                "lags": LAGS, "band_99": float(self.band), "noise_model": self.noise_model,
+                "tests_passed": [name for name, ok in (
+                    ("whiteness", self.whiteness_statistic <= self.whiteness_limit),
+                    ("input_residual", self.cross_statistic <= self.cross_limit)) if ok],
+                "passed": self.passed}
 
 
 def _correlations(e, u):
@@ -79,9 +95,29 @@ def _correlations(e, u):
     return auto, cross, linalg.toeplitz(input_auto / scale_u)
 
 
-def residual_tests(name: str, fit: float, e: np.ndarray, u: np.ndarray) -> OutputValidation:
-    """The two residual tests of the module docstring for residual ``e`` and input ``u``."""
-    auto, cross, r_u = _correlations(np.asarray(e, float), np.asarray(u, float))
+def noise_model(noise: np.ndarray, order: int = NOISE_ORDER) -> np.ndarray:
+    """AR polynomial [1, a_1 .. a_p] of ``noise`` by Yule-Walker (A(q) noise is white)."""
+    x = np.asarray(noise, float) - np.mean(noise)
+    r = signal.correlate(x, x, mode="full", method="fft")[x.size - 1 : x.size + order] / x.size
+    if r[0] <= 0:
+        return np.ones(1)
+    return np.r_[1.0, linalg.solve_toeplitz(r[:order], -r[1 : order + 1])]
+
+
+def residual_tests(name: str, fit: float, e: np.ndarray, u: np.ndarray,
+                   whitening: np.ndarray | None = None, source: str = "") -> OutputValidation:
+    """The two residual tests of the module docstring for residual ``e`` and input ``u``,
+    after prewhitening by the AR polynomial ``whitening`` (from ``noise_model``) if given;
+    ``source`` says where the noise model came from."""
+    e = np.asarray(e, float)
+    u = np.asarray(u, float)
+    described = {"kind": "none"}
+    if whitening is not None and whitening.size > 1:
+        skip = whitening.size - 1
+        e = signal.lfilter(whitening, 1.0, e)[skip:]
+        u = u[skip:]
+        described = {"kind": "ar", "order": int(skip), "source": source}
+    auto, cross, r_u = _correlations(e, u)
     n = e.size
     values, vectors = np.linalg.eigh(r_u)
     keep = values > RANK_TOL * values.max()
@@ -90,13 +126,14 @@ def residual_tests(name: str, fit: float, e: np.ndarray, u: np.ndarray) -> Outpu
     return OutputValidation(name, float(fit), float(n * np.sum(auto**2)),
                             float(stats.chi2.ppf(0.99, LAGS)), cross_statistic,
                             float(stats.chi2.ppf(0.99, int(np.count_nonzero(keep)))), auto, cross,
-                            BAND_99 / np.sqrt(n))
+                            BAND_99 / np.sqrt(n), described)
 
 
 def periodic_validation(names, u, y, fs_hz, period, model_response, band_hz):
     """Validate on whole periods (``u`` (n,), ``y`` (n_out, n), n a multiple of ``period``).
 
-    ``model_response(f_hz)`` returns the model's FRF (n_out, n_f).
+    ``model_response(f_hz)`` returns the model's FRF (n_out, n_f). With two periods or more
+    the residual is prewhitened by the noise model of the period-to-period variation.
     """
     periods = u.size // period
     um = np.fft.rfft(u[: periods * period].reshape(periods, period), axis=-1)
@@ -114,22 +151,39 @@ def periodic_validation(names, u, y, fs_hz, period, model_response, band_hz):
         mean_y = ym[o].mean(axis=0)[lines]
         fit = 100 * (1 - np.linalg.norm(mean_error) / np.linalg.norm(mean_y))
         e = np.fft.irfft(error[o], period, axis=-1).ravel()
-        results.append(residual_tests(name, fit, e, u[: periods * period]))
+        whitening = None
+        if periods >= 2:
+            block = y[o, : periods * period].reshape(periods, period)
+            whitening = noise_model((block - block.mean(axis=0)).ravel())
+        results.append(residual_tests(name, fit, e, u[: periods * period], whitening,
+                                      "period-to-period variation"))
     return results
 
 
-def time_validation(names, u, y, fs_hz, taps, band_hz, start):
-    """Validate on samples ``start:`` with the FIR ``taps`` (n_out, L) run over all of ``u``."""
-    sos = signal.butter(4, band_hz, btype="bandpass", fs=fs_hz, output="sos")
+def time_validation(names, u, y, fs_hz, simulate, band_hz, start):
+    """Validate on samples ``start:``; ``simulate(u)`` gives the model's outputs (n_out, n)
+    over all of ``u`` (from rest). The residual is prewhitened by the noise model of the
+    residual of samples ``:start`` (the identification data) when they are enough.
+
+    ``band_hz`` (Hz) limits the fit to the band (None: the whole spectrum).
+    """
+    sos = (signal.butter(4, band_hz, btype="bandpass", fs=fs_hz, output="sos")
+           if band_hz is not None else None)
+    y_hat = np.atleast_2d(simulate(u))
     results = []
     for o, name in enumerate(names):
-        y_hat = signal.lfilter(taps[o], 1.0, u)
-        e = y[o][start:] - y_hat[start:]
-        yb = signal.sosfiltfilt(sos, y[o][start:])
-        eb = signal.sosfiltfilt(sos, e)
+        residual = y[o] - y_hat[o]
+        e = residual[start:]
+        yb, eb = y[o][start:], e
+        if sos is not None:
+            yb, eb = signal.sosfiltfilt(sos, yb), signal.sosfiltfilt(sos, e)
         fit = 100 * (1 - np.linalg.norm(eb) / max(np.linalg.norm(yb - yb.mean()),
                                                   np.finfo(float).tiny))
-        results.append(residual_tests(name, fit, e, u[start:]))
+        # the first tenth of the identification data may hold the start-up transient
+        noise = residual[start // 10 : start]
+        whitening = noise_model(noise) if noise.size > 20 * NOISE_ORDER else None
+        results.append(residual_tests(name, fit, e, u[start:], whitening,
+                                      "identification residual"))
     return results
 
 

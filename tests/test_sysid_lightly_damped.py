@@ -80,12 +80,15 @@ def test_close_pair_needs_three_outputs():
     assert identify_modes(single).model.frequency_hz.size == 2  # the pair seen as one mode
 
 
-def test_white_noise_uses_welch_on_the_excited_band():
+def test_white_noise_uses_the_local_polynomial_method_or_welch_when_asked():
     structure = close_pair(FS)
     u = np.random.default_rng(0).standard_normal(40_000)
     y = structure.response(u)
     frf = measured_frf(u, y, FS)
-    assert frf.estimator == "welch" and frf.band_hz[1] > 0.45 * FS
+    # noise-free outputs: the FRF is determined over the whole excited band
+    assert frf.estimator == "local-polynomial" and frf.band_hz[1] > 0.45 * FS
+    assert frf.settings["resolution_hz"] == pytest.approx(FS / 40_000)
+    assert measured_frf(u, y, FS, segment_s=10.0).estimator == "welch"
 
 
 @pytest.mark.parametrize(
