@@ -90,8 +90,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="excitation period, s (default: detected; periodic averaging when"
                          " the input is periodic)")
     sp.add_argument("--segment-s", type=float, default=None,
-                    help="Welch segment for random excitation, s (default 10 s or an eighth"
-                         " of the record)")
+                    help="random excitation: a Welch H1 with this segment, s (default: the"
+                         " local polynomial method, no segment)")
     sp.add_argument("--out", required=True, help="FRF.json to write (required)")
     sp.add_argument("--uff", default=None,
                     help="also write the band's FRFs as UFF 58 (.uff) for modal software"
@@ -115,23 +115,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                           " poles) (required unless --data holds FRFs: default all of them)")
     idn.add_argument("--method", required=True,
                      choices=["fir", "fir-regularized", "modal", "modal-oe", "lms", "fblms"],
-                     help="fir, fir-regularized (TC kernel), modal (lightly damped: LSCF +"
-                          " CasADi on the FRF), modal-oe (ZOH/delay modes, time-domain output"
-                          " error), lms, fblms (required)")
+                     help="fir, fir-regularized (TC kernel), modal (zeta 0.005-0.4: LSCF, ML"
+                          " on the FRF and time-domain output error, the better validated"
+                          " kept), modal-oe (ZOH/delay modes, time-domain output error), lms,"
+                          " fblms (required)")
     idn.add_argument("--taps", type=int, default=None,
                      help="FIR length, samples (default 256; modal: from the fitted decay, at"
                           " most 4096)")
     idn.add_argument("--modes", type=int, default=None,
-                     help="number of modes (default: modal chooses from the stabilisation"
-                          " diagram; modal-oe 2)")
+                     help="modal: most modes to keep (the stabilisation diagram chooses);"
+                          " modal-oe: number of modes (default 2)")
     idn.add_argument("--band", default=None,
                      help="modal, modal-oe: band F1,F2 in Hz (default: modal the excited"
                           " band; modal-oe 0.2 Hz to 0.4 fs)")
     idn.add_argument("--period-s", type=float, default=None,
                      help="modal: excitation period, s (default detected)")
     idn.add_argument("--segment-s", type=float, default=None,
-                     help="modal with random excitation: Welch segment, s (default 10 s or an"
-                          " eighth of the record)")
+                     help="modal with random excitation: a Welch H1 with this segment, s"
+                          " (default: the local polynomial method, no segment)")
     idn.add_argument("--validation-data", default=None,
                      help="modal: another recording for the held-out validation (default:"
                           " the last 30 %% of the periods or samples)")

@@ -1,7 +1,10 @@
 """One entry point for path identification from a recording, shared by the CLI and the pipeline.
 
 The first 70 % of the record identifies the path; the last 30 % is held out for the fit
-percentage (``sysid.fir.fit_percent``: 100 (1 - ||y - y_hat|| / ||y - mean y||)).
+percentage (``sysid.fir.fit_percent``: 100 (1 - ||y - y_hat|| / ||y - mean y||)) and the
+residual tests of ``sysid.path_validation`` (whiteness against the AR noise model of the
+identification residual, independence of the input), written to PATH.json ``validation``
+for every method.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from scipy import signal
 from seatbase.errors import InputError
 from seatbase.units import ratio_unit
 from sysid import adaptive, fir, modal
+from sysid.path_validation import time_validation
 from sysid.paths import PathModel
 from sysid.timeseries import Recording
 
@@ -46,15 +50,17 @@ def identify_path(
         Output channel(s); several (a list or ``"a,b,c"``) only with ``modal``, which fits one
         set of poles to all of them.
     method : str
-        ``fir``, ``fir-regularized`` (TC kernel), ``modal`` (lightly damped structures: band
-        and excitation aware FRF, LSCF, CasADi refinement; ``sysid.modal_frf``), ``modal-oe``
-        (few well-damped modes with ZOH and delay, refined on the time-domain output error;
-        ``sysid.modal``), ``lms``, ``fblms``.
+        ``fir``, ``fir-regularized`` (TC kernel), ``modal`` (the default modal method, zeta
+        0.005 to 0.4: periodic or local polynomial FRF, LSCF, maximum likelihood on the FRF
+        and time-domain output error, the better validated kept; ``sysid.modal_path``),
+        ``modal-oe`` (few well-damped modes with ZOH and delay, refined on the time-domain
+        output error of a truncated FIR; ``sysid.modal``), ``lms``, ``fblms``.
     taps : int, optional
         FIR length (default 256; modal: from the fitted decay).
     modes : int, optional
-        Number of modes (``modal``: default chosen by the stabilisation diagram;
-        ``modal-oe``: default 2).
+        ``modal``: the most modes to keep (the stabilisation diagram and the residues'
+        significance choose, at most this many); ``modal-oe``: the number of modes (default
+        2).
     step : float, optional
         lms: normalised step mu_bar (default 0.05); fblms: mu0 (default 0.1).
     band_hz : (float, float), optional
@@ -62,7 +68,8 @@ def identify_path(
     period_s : float, optional
         ``modal``: excitation period, s (default detected).
     segment_s : float, optional
-        ``modal`` with random excitation: Welch segment, s.
+        ``modal`` with random excitation: use a Welch H1 with this segment, s, instead of the
+        local polynomial method.
     validation : Recording, optional
         ``modal``: another record for the held-out validation (default: the last 30 % of the
         periods, or of the samples).
@@ -115,11 +122,17 @@ def identify_path(
             "frequency_hz": result.frequency_hz.tolist(),
             "damping": result.damping.tolist(),
             "gain": result.gain.tolist(),
+            "frequency_std_hz": result.frequency_std_hz.tolist(),
+            "damping_std": result.damping_std.tolist(),
+            "gain_std": result.gain_std.tolist(),
         }
     fit = fir.fit_percent(y[split:], signal.lfilter(w, 1.0, u)[split:])
+    checks = time_validation([output_channel], u, y[None, :], recording.fs_hz,
+                             lambda x: signal.lfilter(w, 1.0, x)[None, :], None, split)
     return PathModel(kind, recording.fs_hz, input_channel, output_channel, np.asarray(w),
                      mode_table, delay_s, fit, method=method, outputs=(output_channel,),
-                     units=_units(recording, input_channel, [output_channel]))
+                     units=_units(recording, input_channel, [output_channel]),
+                     validation=[c.summary() for c in checks])
 
 
 def _units(recording: Recording, input_channel: str, outputs: list[str]) -> dict:

@@ -18,7 +18,11 @@ Two stages, both IPOPT with exact (automatic) derivatives:
    written as h^T R h - 2 b^T h + y^T y with R = Phi^T Phi and b = Phi^T y computed once
    (numba, O(N L)), so each IPOPT iteration costs O(L^2) whatever the record length.
 The last ``holdout_fraction`` of the record is never used for fitting; ``fit_percent`` is the
-output fit 100 (1 - ||y - y_hat|| / ||y - mean y||) on it.
+output fit 100 (1 - ||y - y_hat|| / ||y - mean y||) on it. Standard uncertainties of stage 2:
+the residual is Phi h(x) - y, so the Gauss-Newton information is H^T R H (H = dh/dx, exact by
+CasADi), and cov x = s^2 (H^T R H)^-1 with s^2 = ||y - Phi h||^2 / (rows - parameters). They
+ignore the FIR truncation, which biases a lightly damped mode's damping (the default
+``modal`` method has no truncation).
 """
 
 from __future__ import annotations
@@ -46,7 +50,8 @@ class ModalResult:
     """Modal fit: per-mode ``frequency_hz``, ``damping``, ``gain``; ``delay_s``; FIR ``taps``.
 
     ``fit_percent`` is on the held-out part; ``frf_cost`` / ``output_error`` are the stage-1
-    and stage-2 objective values (the latter normalised by y^T y).
+    and stage-2 objective values (the latter normalised by y^T y); ``frequency_std_hz``,
+    ``damping_std``, ``gain_std`` the standard uncertainties of stage 2 (module docstring).
     """
 
     frequency_hz: np.ndarray
@@ -58,6 +63,9 @@ class ModalResult:
     fit_percent: float
     frf_cost: float
     output_error: float
+    frequency_std_hz: np.ndarray
+    damping_std: np.ndarray
+    gain_std: np.ndarray
 
 
 def _step(t, w, z, g, lib):
@@ -212,7 +220,13 @@ def _time_stage(u, y, fs_hz, start, band, max_delay_s, n_taps):
     sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=ca.inf)
     xs = np.asarray(sol["x"]).ravel()
     fk, zk, gk = xs[:modes], xs[modes : 2 * modes], xs[2 * modes : 3 * modes]
-    return fk, zk, gk, xs[-1] / 1000, float(sol["f"])
+    # Gauss-Newton covariance: residual Phi h - y, Jacobian Phi dh/dx, so J^T J = H^T R H
+    jh = np.asarray(ca.Function("oe_jacobian", [x], [ca.jacobian(h, x)])(xs))
+    rows = u.size - n_taps + 1
+    s2 = max(float(sol["f"]), 0.0) * yy / max(rows - xs.size, 1)
+    std = np.sqrt(np.maximum(np.diag(s2 * np.linalg.pinv(jh.T @ r @ jh)), 0.0))
+    return (fk, zk, gk, xs[-1] / 1000, float(sol["f"]), std[:modes], std[modes : 2 * modes],
+            std[2 * modes : 3 * modes])
 
 
 def identify_modal(
@@ -262,9 +276,11 @@ def identify_modal(
     stage1 = _frf_stage(f, h, weight, modes, band, fs_hz, max_delay_s)
     oe_taps = min(taps_needed(stage1[0], stage1[1], stage1[3], fs_hz, 1e-3), OE_MAX_TAPS,
                   split // 2)
-    fk, zk, gk, tau, oe = _time_stage(ue, ye, fs_hz, stage1, band, max_delay_s, oe_taps)
+    fk, zk, gk, tau, oe, f_std, z_std, g_std = _time_stage(ue, ye, fs_hz, stage1, band,
+                                                           max_delay_s, oe_taps)
     taps = n_taps or min(taps_needed(fk, zk, tau, fs_hz), split // 2)
     h_fir = modal_taps(fk, zk, gk, tau, fs_hz, taps)
     y_hat = signal.lfilter(h_fir, 1.0, u)
     return ModalResult(fk, zk, gk, float(tau), h_fir, float(fs_hz),
-                       fit_percent(y[split:], y_hat[split:]), stage1[4], oe)
+                       fit_percent(y[split:], y_hat[split:]), stage1[4], oe, f_std, z_std,
+                       g_std)

@@ -14,10 +14,17 @@ model is then sum_k r_k / (s - lambda_k) + conj, plus residual terms, see ``sysi
 and ``gain`` is each mode's term at s = 0), ``outputs`` (all outputs fitted with common poles;
 ``output``, ``taps``, ``gain`` and ``fit_percent`` are those of the first), ``taps_by_output``,
 ``units`` (``input``, ``outputs`` name -> unit, ``gain`` of ``output``), ``band_hz``,
-``estimation`` (FRF estimator and settings), ``validation`` (per output, ``sysid.path_validation``),
-and in ``modes``: ``frequency_std_hz``, ``damping_std`` (standard uncertainties),
-``gain_by_output``, ``residue_re_by_output``, ``residue_im_by_output`` (name -> list per mode),
-``residual_high_by_output`` and ``residual_low_by_output`` (name -> number).
+``estimation`` (FRF estimator and settings; ``refinement``: which refinement was kept,
+``frequency-ml`` or ``output-error``, and both candidates' validation scores), and in
+``modes``: ``frequency_std_hz``, ``damping_std``, ``gain_std`` (standard uncertainties; also
+written by ``modal-oe``), ``gain_by_output``, ``gain_std_by_output``, ``residue_re_by_output``,
+``residue_im_by_output`` (name -> list per mode), ``residual_high_by_output`` and
+``residual_low_by_output`` (name -> number).
+
+``validation`` (every method; per output, ``sysid.path_validation``): ``fit_percent`` on the
+held-out data, ``whiteness`` and ``input_residual`` (statistic, 99 % limit, passed), the
+``noise_model`` the residual was prewhitened with, ``tests_passed`` (the names of the residual
+tests that passed) and ``passed`` (both did).
 """
 
 from __future__ import annotations
@@ -92,7 +99,7 @@ def validate_path_model(model: PathModel, where: str = "path model") -> None:
             raise InputError(f"{where}: modes.damping must be finite and positive")
         if not np.all(np.isfinite(g)):
             raise InputError(f"{where}: modes.gain must be finite")
-        for key in ("frequency_std_hz", "damping_std"):
+        for key in ("frequency_std_hz", "damping_std", "gain_std"):
             if key in modes:
                 try:
                     extra = np.asarray(modes[key], dtype=float).ravel()
