@@ -23,7 +23,7 @@ import numpy as np
 from seatbase.errors import InputError
 from seatbase.units import ratio_unit
 from sysid import modal, modal_oe
-from sysid.frf import MeasuredFrf, measured_frf
+from sysid.frf import MeasuredFrf, detect_period, measured_frf
 from sysid.modal_frf import ModalIdentification, ModalModel, identify_modes
 from sysid.modal_oe import refine_output_error
 from sysid.path_validation import periodic_validation, time_validation
@@ -108,9 +108,16 @@ def identify_modal_path(recording: Recording, input_channel: str, outputs: list[
     u = recording.channel(input_channel)
     y = np.array([recording.channel(o) for o in outputs])
     fs = recording.fs_hz
-    full = measured_frf(u, y, fs, band_hz, period_s, segment_s, where)
+    random = other is None and period_s is None and detect_period(u) is None
+    if random:  # the band comes from the estimation part: one FRF estimate, not two
+        used = round((1 - HOLDOUT_FRACTION) * u.size)
+        full = measured_frf(u[:used], y[:, :used], fs, band_hz, None, segment_s, where)
+    else:
+        full = measured_frf(u, y, fs, band_hz, period_s, segment_s, where)
     periodic = full.estimator == "periodic"
-    if other is not None:
+    if random:
+        estimate = full
+    elif other is not None:
         if abs(other.fs_hz - fs) > 1e-9 * fs:
             raise InputError(f"{other.path}: sampled at {other.fs_hz:g} Hz, the identification"
                              f" record {where} at {fs:g} Hz")
@@ -125,7 +132,7 @@ def identify_modal_path(recording: Recording, input_channel: str, outputs: list[
                                 periods=slice(0, steady - held))
         used = (full.settings.get("leading_samples_dropped", 0)
                 + full.settings["periods_used"][steady - held] * full.settings["period_samples"])
-    else:
+    else:  # a Welch segment asked for, or too few periods to average
         used = round((1 - HOLDOUT_FRACTION) * u.size)
         estimate = measured_frf(u[:used], y[:, :used], fs, full.band_hz, None, segment_s,
                                 where)
