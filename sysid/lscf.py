@@ -127,11 +127,13 @@ def lscf_diagram(f_hz, h, std, band_hz, max_order: int) -> StabilisationDiagram:
                                 (float(band_hz[0]), float(band_hz[1])))
 
 
-def choose_poles(diagram: StabilisationDiagram, modes: int | None = None) -> PoleChoice:
+def choose_poles(diagram: StabilisationDiagram, modes: int | None = None,
+                 extra: int = 0) -> PoleChoice:
     """Poles that are stable over many orders (module docstring).
 
     Every cluster stable at ``MIN_SHARE`` of the orders at least (or, if none is, the most
-    stable one); with ``modes`` given, at most the ``modes`` most stable of them. Each pole is
+    stable one), and the ``extra`` next most stable clusters whatever their share; with
+    ``modes`` given, at most the ``modes`` most stable of them all. Each pole is
     the median of its cluster.
     """
     rows = [(fi, zi, n) for n, f, z, s in zip(diagram.orders, diagram.frequency_hz,
@@ -152,9 +154,7 @@ def choose_poles(diagram: StabilisationDiagram, modes: int | None = None) -> Pol
     clusters = [part for c in clusters for part in _split(c)]
     share = np.array([len({r[2] for r in c}) for c in clusters]) / len(diagram.orders)
     rank = np.argsort(-share, kind="stable")
-    chosen = rank[share[rank] >= MIN_SHARE]
-    if chosen.size == 0:
-        chosen = rank[:1]
+    chosen = rank[: max(np.count_nonzero(share >= MIN_SHARE), 1) + extra]
     if modes is not None:
         chosen = chosen[:modes]
     chosen = sorted(chosen, key=lambda i: np.median([r[0] for r in clusters[i]]))

@@ -227,7 +227,7 @@ def _pole_derivatives(frequency_hz, damping):
 
 
 def identify_modes(frf: MeasuredFrf, modes: int | None = None,
-                   max_order: int | None = None) -> ModalIdentification:
+                   max_order: int | None = None, extra: int = 0) -> ModalIdentification:
     """Common-pole modal model of the FRFs ``frf`` (module docstring).
 
     Parameters
@@ -238,6 +238,9 @@ def identify_modes(frf: MeasuredFrf, modes: int | None = None,
         Most modes to keep (a cap on the stabilisation diagram's choice); default no cap.
     max_order : int, optional
         Highest LSCF order (default: twice the number of lines divided by 3, at most 80).
+    extra : int
+        Start from this many more of the diagram's clusters than it would choose
+        (``lscf.choose_poles``), for an order chosen by validation.
     """
     n_values = frf.frequency_hz.size
     if max_order is None:
@@ -246,7 +249,7 @@ def identify_modes(frf: MeasuredFrf, modes: int | None = None,
         raise InputError(f"--modes {modes} must be between 1 and {max_order // 2} for"
                          f" {n_values} frequency lines")
     diagram = lscf.lscf_diagram(frf.frequency_hz, frf.h, frf.std, frf.band_hz, max_order)
-    choice = lscf.choose_poles(diagram, modes)
+    choice = lscf.choose_poles(diagram, modes, extra)
     model = lsfd(frf, choice.frequency_hz, choice.damping)
     dropped = 0
     while True:

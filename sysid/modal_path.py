@@ -10,13 +10,21 @@ record when one is given, else the last 30 % of the steady periods (periodic exc
 least one) or of the samples (random excitation). The one that validates better (more outputs
 passing the residual tests, then the higher mean held-out fit) is kept; PATH.json
 ``estimation.refinement`` names it (``frequency-ml`` or ``output-error``) and gives both
-candidates' scores. The uncertainties are those of the kept refinement. FRF files (UFF 58) are
-identified directly, without validation.
+candidates' scores. The uncertainties are those of the kept refinement.
+
+The order: the clusters the stabilisation diagram holds stable (``sysid.lscf``), less the
+modes whose residues the data do not determine (``sysid.modal_frf``), at most ``--modes``.
+When that model fails a residual test at some output, the next most stable cluster is added
+and both refinements run again; the larger model is kept only if every damping in it is
+determined (above ``modal_frf.SIGNIFICANCE`` standard uncertainties) and it validates better
+(more outputs pass, or as many and a held-out fit higher by ``ORDER_GAIN_PERCENT`` points).
+``estimation.refinement.order`` records this. FRF files (UFF 58) are identified directly,
+without validation.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -24,20 +32,22 @@ from seatbase.errors import InputError
 from seatbase.units import ratio_unit
 from sysid import modal, modal_oe
 from sysid.frf import MeasuredFrf, detect_period, measured_frf
-from sysid.modal_frf import ModalIdentification, ModalModel, identify_modes
+from sysid.modal_frf import SIGNIFICANCE, ModalIdentification, ModalModel, identify_modes
 from sysid.modal_oe import refine_output_error
 from sysid.path_validation import periodic_validation, time_validation
 from sysid.paths import PathModel
 from sysid.timeseries import Recording
 
 HOLDOUT_FRACTION = 0.3
+ORDER_GAIN_PERCENT = 0.5
 
 
 @dataclass(frozen=True)
 class ModalFit:
     """The refined ``model`` kept, its standard uncertainties (``frequency_std_hz``,
     ``damping_std``, ``gain_std`` (n_out, n_modes)), the frequency-domain identification
-    ``ident`` (diagram, choice) and the ``refinement`` record for PATH.json."""
+    ``ident`` (diagram, choice), the ``refinement`` record for PATH.json and the validation
+    ``checks`` of the model."""
 
     model: ModalModel
     frequency_std_hz: np.ndarray
@@ -45,6 +55,7 @@ class ModalFit:
     gain_std: np.ndarray
     ident: ModalIdentification
     refinement: dict
+    checks: list
 
 
 def _taps(model: ModalModel, fs_hz: float, taps: int | None, limit: int) -> np.ndarray:
@@ -139,7 +150,31 @@ def identify_modal_path(recording: Recording, input_channel: str, outputs: list[
     estimate = MeasuredFrf(estimate.frequency_hz, estimate.h, estimate.variance,
                            estimate.band_hz, full.band_source, estimate.estimator,
                            estimate.settings)
-    ident = identify_modes(estimate, modes)
+    data = (u, y, fs, used, full, outputs, other, input_channel)
+    best = _refinements(estimate, modes, 0, data)
+    order = {"modes": best.model.frequency_hz.size, "more_tried": False, "more_kept": False}
+    n_passed = _score(best.checks)[0]
+    if n_passed < len(outputs) and (modes is None or best.model.frequency_hz.size < modes):
+        # validation finds something unexplained: try the next cluster of the diagram too
+        more = _refinements(estimate, modes, 1, data)
+        order["more_tried"] = True
+        gain = np.subtract(_score(more.checks), _score(best.checks))
+        determined = np.all(more.damping_std * SIGNIFICANCE < more.model.damping)
+        if more.model.frequency_hz.size > best.model.frequency_hz.size and determined and (
+                gain[0] > 0 or (gain[0] == 0 and gain[1] > ORDER_GAIN_PERCENT)):
+            best = more
+            order.update(modes=more.model.frequency_hz.size, more_kept=True)
+    units = _units(recording.units, input_channel, outputs)
+    return _path_model(replace(best, refinement={**best.refinement, "order": order}),
+                       estimate, fs, input_channel, outputs, taps, units, best.checks,
+                       recording.path, modal.MAX_TAPS)
+
+
+def _refinements(estimate: MeasuredFrf, modes, extra: int, data) -> ModalFit:
+    """Both refinements from the poles of the diagram (``extra`` more clusters than it
+    chooses), validated; the better one with its checks."""
+    u, y, fs, used, full, outputs, other, input_channel = data
+    ident = identify_modes(estimate, modes, extra=extra)
     oe = refine_output_error(u[:used], y[:, :used], fs, ident.model.frequency_hz,
                              ident.model.damping, estimate.band_hz)
     candidates = {
@@ -164,10 +199,8 @@ def identify_modal_path(recording: Recording, input_channel: str, outputs: list[
                                  for name, c in checks.items()},
                   "output_error_cost_per_dof": oe.cost_per_dof,
                   "output_error_iterations": oe.iterations}
-    units = _units(recording.units, input_channel, outputs)
-    return _path_model(ModalFit(model, f_std[order], z_std[order], g_std[:, order], ident,
-                                refinement), estimate, fs, input_channel, outputs, taps, units,
-                       checks[chosen], recording.path, modal.MAX_TAPS)
+    return ModalFit(model, f_std[order], z_std[order], g_std[:, order], ident, refinement,
+                    checks[chosen])
 
 
 def _score(checks) -> tuple[int, float]:
@@ -225,7 +258,7 @@ def identify_frf_path(frf_file, modes: int | None = None, band_hz=None, fs_hz: f
                       {"file": frf_file.path})
     ident = identify_modes(frf, modes)
     fit = ModalFit(ident.model, ident.frequency_std_hz, ident.damping_std, ident.gain_std,
-                   ident, {})
+                   ident, {}, [])
     fs = fs_hz or float(f"{2.5 * f.max():.9g}")
     outputs = list(frf_file.outputs)
     units = {"input": "", "outputs": frf_file.units, "gain": frf_file.units[outputs[0]]}
