@@ -16,8 +16,9 @@ equivalent would have to be truncated, which biases its damping up).
 Given the poles the model is linear in (c, a, d): the poles are found by variable projection
 (Gauss-Newton with Levenberg-Marquardt damping on the projected residual, the linear
 parameters re-solved at each step), each output weighted by the inverse standard deviation of
-its residual. The covariance of all parameters is s^2 (J^T J)^-1 of the weighted residual's
-Jacobian J at the optimum (s^2 the weighted cost per degree of freedom), and the standard
+its residual at the starting poles. The covariance of all parameters is s^2 (J^T J)^-1 of the
+residual's Jacobian J at the optimum, each output then weighted by its final residual level
+(s^2, the weighted cost per degree of freedom, is then about 1), and the standard
 uncertainties of frequency, damping and each mode's static gain -2 Re(r / lambda) follow to
 first order.
 """
@@ -169,6 +170,10 @@ def refine_output_error(u, y, fs_hz: float, frequency_hz, damping, band_hz=None
         cost = float(res @ res)
         if done:
             break
+    # the covariance with each output weighted by its own final residual level
+    raw = res.reshape(y.shape[0], n) / weights[:, None]
+    weights = 1 / np.maximum(np.sqrt(np.mean(raw**2, axis=1)), np.finfo(float).tiny)
+    coefs, res, jac, qr = _solve(f, z, u, y, ts, weights, True)
     return _result(f, z, coefs, res, jac, qr, weights, ts, iterations)
 
 
