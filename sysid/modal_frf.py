@@ -21,8 +21,9 @@ The poles are common to every output; the complex residues r_ok and the real res
 4. standard uncertainties from the weighted Jacobian J of the optimum (Gauss-Newton Fisher
    information), cov = s^2 (J^T J)^-1 with s^2 the cost per degree of freedom, and those of
    the static gains -2 Re(r / lambda) to first order; a mode whose residues are below 3
-   standard uncertainties at every output is not determined by the data (spurious) and is
-   dropped, and the rest refined again.
+   standard uncertainties at every output, or whose damping is, is not determined by the data
+   (spurious, or one of a pair that splits one resonance): the least significant such mode is
+   dropped and the rest refined again, until every mode is determined.
 """
 
 from __future__ import annotations
@@ -254,11 +255,13 @@ def identify_modes(frf: MeasuredFrf, modes: int | None = None,
     dropped = 0
     while True:
         model, f_std, z_std, g_std, s2, significance = _refine(frf, model)
-        weak = np.all(significance < SIGNIFICANCE, axis=0)
-        if not weak.any() or weak.all():
+        weak = np.all(significance < SIGNIFICANCE, axis=0) | (z_std * SIGNIFICANCE
+                                                               > model.damping)
+        if not weak.any() or weak.size == 1:
             break
-        keep = ~weak
-        dropped += int(np.count_nonzero(weak))
+        keep = np.ones(weak.size, bool)
+        keep[np.argmin(np.where(weak, significance.max(axis=0), np.inf))] = False
+        dropped += 1
         model = ModalModel(model.frequency_hz[keep], model.damping[keep],
                            model.residues[:, keep], model.high, model.low)
     order = np.argsort(model.frequency_hz)

@@ -41,7 +41,9 @@ class OutputErrorFit:
     """Result of ``refine_output_error``: poles (``frequency_hz``, ``damping``), continuous
     ``residues`` (n_out, n_modes), feedthrough ``high`` (n_out,), standard uncertainties
     ``frequency_std_hz``, ``damping_std`` and ``gain_std`` (n_out, n_modes) of the static gains,
-    the weighted cost per degree of freedom ``cost_per_dof``, and ``iterations``."""
+    ``significance`` (n_out, n_modes): |r| over its standard uncertainty, the r.m.s. residual
+    per output ``residual_rms`` (output unit), the weighted cost per degree of freedom
+    ``cost_per_dof``, and ``iterations``."""
 
     frequency_hz: np.ndarray
     damping: np.ndarray
@@ -50,6 +52,8 @@ class OutputErrorFit:
     frequency_std_hz: np.ndarray
     damping_std: np.ndarray
     gain_std: np.ndarray
+    significance: np.ndarray
+    residual_rms: np.ndarray
     cost_per_dof: float
     iterations: int
 
@@ -177,6 +181,15 @@ def refine_output_error(u, y, fs_hz: float, frequency_hz, damping, band_hz=None
     return _result(f, z, coefs, res, jac, qr, weights, ts, iterations)
 
 
+def likelihood_ratio(smaller: OutputErrorFit, larger: OutputErrorFit, samples: int) -> float:
+    """Gaussian log-likelihood ratio statistic of ``larger`` against ``smaller`` (nested fits
+    of ``samples`` samples per output): sum_o N (s_o^2 - l_o^2) / l_o^2 with the residual
+    mean squares s_o^2 and l_o^2; about chi^2 with the number of added parameters as degrees
+    of freedom when the added modes are not there."""
+    small, large = smaller.residual_rms**2, larger.residual_rms**2
+    return float(samples * np.sum((small - large) / np.maximum(large, np.finfo(float).tiny)))
+
+
 def _projected(jac, q, n_out):
     """The poles' Jacobian with the part the linear parameters follow removed, per output."""
     n = q.shape[0]
@@ -209,13 +222,16 @@ def _result(f, z, coefs, res, jac, qr, weights, ts, iterations):
     # in the orthonormal coordinates v = r theta of the linear parameters
     cov_v = s2 * np.linalg.pinv(info)
     lam, _, dlam = _poles(f, z, ts)
-    residues, high, gain_std = [], [], []
+    residues, high, gain_std, significance = [], [], [], []
     rinv = np.linalg.pinv(r)
     for o, theta in enumerate(coefs):
         c = theta[:k] + 1j * theta[k : 2 * k]
         residues.append(c / ts)
         high.append(theta[4 * k] + np.sum(c.real))
         sl = slice(2 * k + o * n_lin, 2 * k + (o + 1) * n_lin)
+        var_theta = np.diag(rinv @ cov_v[sl, sl] @ rinv.T)
+        spread = np.sqrt(np.maximum(var_theta[:k] + var_theta[k : 2 * k], 0.0))
+        significance.append(np.abs(c) / np.maximum(spread, np.finfo(float).tiny))
         stds = []
         for m in range(k):
             # gain -2 Re(c / (T lambda)): gradient in (f_m, z_m) and theta (Re c_m, Im c_m)
@@ -230,8 +246,9 @@ def _result(f, z, coefs, res, jac, qr, weights, ts, iterations):
             stds.append(float(np.sqrt(max(grad @ cov_v @ grad, 0.0))))
         gain_std.append(stds)
     std = np.sqrt(np.maximum(np.diag(cov_v[: 2 * k, : 2 * k]), 0.0))
+    rms = np.sqrt(np.mean((res.reshape(n_out, n) / weights[:, None]) ** 2, axis=1))
     return OutputErrorFit(f, z, np.array(residues), np.array(high), std[:k], std[k : 2 * k],
-                          np.array(gain_std), s2, iterations)
+                          np.array(gain_std), np.array(significance), rms, s2, iterations)
 
 
 def simulate(u, fs_hz: float, frequency_hz, damping, residues, high) -> np.ndarray:

@@ -4,7 +4,10 @@ The FRFs of the input to every output are measured on the excited band (``sysid.
 periodic averaging, or the local polynomial method for random excitation), the modes
 identified with common poles (``sysid.modal_frf``: LSCF stabilisation, then the
 maximum-likelihood fit to the FRFs weighted by their variances), and the result refined a
-second way, by the time-domain output error from the same poles (``sysid.modal_oe``). Both
+second way, by the time-domain output error from the same poles (``sysid.modal_oe``; a mode
+it does not determine, residues or damping below 3 standard uncertainties, is dropped and the
+rest refined again; of two modes whose half-power bands overlap one is dropped unless the
+likelihood ratio shows the data need both). Both
 models are validated on data they were not fitted to (``sysid.path_validation``): another
 record when one is given, else the last 30 % of the steady periods (periodic excitation, at
 least one) or of the samples (random excitation). The one that validates better (more outputs
@@ -27,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy import stats
 
 from seatbase.errors import InputError
 from seatbase.units import ratio_unit
@@ -177,6 +181,16 @@ def _refinements(estimate: MeasuredFrf, modes, extra: int, data) -> ModalFit:
     ident = identify_modes(estimate, modes, extra=extra)
     oe = refine_output_error(u[:used], y[:, :used], fs, ident.model.frequency_hz,
                              ident.model.damping, estimate.band_hz)
+    while oe.frequency_hz.size > 1:  # drop the modes the output error does not determine
+        weak = (np.all(oe.significance < SIGNIFICANCE, axis=0)
+                | (oe.damping_std * SIGNIFICANCE > oe.damping))
+        if not weak.any():
+            break
+        keep = np.ones(weak.size, bool)
+        keep[np.argmin(np.where(weak, oe.significance.max(axis=0), np.inf))] = False
+        oe = refine_output_error(u[:used], y[:, :used], fs, oe.frequency_hz[keep],
+                                 oe.damping[keep], estimate.band_hz)
+    oe = _merge_overlapping(oe, u[:used], y[:, :used], fs, estimate.band_hz)
     candidates = {
         "frequency-ml": (ident.model, ident.frequency_std_hz, ident.damping_std,
                          ident.gain_std),
@@ -201,6 +215,29 @@ def _refinements(estimate: MeasuredFrf, modes, extra: int, data) -> ModalFit:
                   "output_error_iterations": oe.iterations}
     return ModalFit(model, f_std[order], z_std[order], g_std[:, order], ident, refinement,
                     checks[chosen])
+
+
+def _merge_overlapping(oe, u, y, fs, band_hz):
+    """Drop one of two modes whose half-power bands overlap (one resonance split in two)
+    unless the likelihood ratio (``modal_oe.likelihood_ratio``) says the data need both,
+    at the 0.1 % level of chi^2 with the 2 + 4 n_out added parameters."""
+    limit = stats.chi2.ppf(0.999, 2 + 4 * y.shape[0])
+    while oe.frequency_hz.size > 1:
+        f, z = oe.frequency_hz, oe.damping
+        order = np.argsort(f)
+        gaps = np.diff(f[order])
+        width = z[order][:-1] * f[order][:-1] + z[order][1:] * f[order][1:]
+        close = np.flatnonzero(gaps < width)
+        if close.size == 0:
+            return oe
+        pair = order[[close[0], close[0] + 1]]
+        weaker = pair[np.argmin(oe.significance.max(axis=0)[pair])]
+        keep = np.arange(f.size) != weaker
+        smaller = refine_output_error(u, y, fs, f[keep], z[keep], band_hz)
+        if modal_oe.likelihood_ratio(smaller, oe, u.size) > limit:
+            return oe
+        oe = smaller
+    return oe
 
 
 def _score(checks) -> tuple[int, float]:
