@@ -80,6 +80,15 @@ def test_close_pair_needs_three_outputs():
     assert identify_modes(single).model.frequency_hz.size == 2  # the pair seen as one mode
 
 
+def test_default_path_keeps_a_close_pair_the_data_need():
+    """The overlapping 8.0 / 8.12 Hz pair survives the output error's merge test."""
+    structure = close_pair(FS)
+    u, y = multisine_record(structure, PERIOD_S, 8, noise=0.05, seed=1)
+    path = identify_path(_recording(u, y), "force", "acc1,acc2,acc3", "modal")
+    np.testing.assert_allclose(path.modes["frequency_hz"], structure.frequency_hz, rtol=0.005)
+    np.testing.assert_allclose(path.modes["damping"], structure.damping, rtol=0.2)
+
+
 def test_white_noise_uses_the_local_polynomial_method_or_welch_when_asked():
     structure = close_pair(FS)
     u = np.random.default_rng(0).standard_normal(40_000)
