@@ -9,11 +9,13 @@ identification input. ``Runtime`` wraps the same :class:`design.controllers.Cont
 same numba kernel that the benchmark's compiled closed loop calls (for a kind registered outside
 this package, its own kernel through an uncached loop).
 
-A multichannel controller (``fxlms-mc``, ``fxlms-mc-online``, ``fxlms-broadband-mc``,
-``lqg-mc``) runs sample by sample with
-``commands = rt.step_multichannel(errors, reference=None, frequency_hz=None)`` ((n_err,) in,
-(n_cmd,) out, in the order of ``rt.channel_names``), and ``rt.run`` takes (n, n_err) errors and
-(n, n_ref) references and returns (n, n_cmd) commands.
+Every kind runs the one array kernel ``kernel(state, params, errors, reference,
+frequency_hz, commands_out)``; a single-channel kind is its (1, 1) case, so ``rt.step`` is
+``rt.step_multichannel`` with one error and one command. A multichannel controller
+(``fxlms-mc``, ``fxlms-mc-online``, ``fxlms-broadband-mc``, ``lqg-mc``) runs sample by sample
+with ``commands = rt.step_multichannel(errors, reference=None, frequency_hz=None)`` ((n_err,)
+in, (n_cmd,) out, in the order of ``rt.channel_names``), and ``rt.run`` takes (n, n_err)
+errors and (n, n_ref) references and returns (n, n_cmd) commands.
 """
 
 from __future__ import annotations
@@ -31,19 +33,13 @@ from seatbase.kernel_cache import cached_kernel
 
 
 @cached_kernel()
-def _run(state, params, error, reference, frequency_hz, out):
-    for n in range(error.size):
-        out[n] = controller_kernel(state, params, error[n], reference[n], frequency_hz[n])
+def _run(state, params, errors, reference, frequency_hz, out):
+    for n in range(errors.shape[0]):
+        controller_kernel(state, params, errors[n], reference[n], frequency_hz[n], out[n])
 
 
 @numba.njit
-def _run_generic(kernel, state, params, error, reference, frequency_hz, out):
-    for n in range(error.size):
-        out[n] = kernel(state, params, error[n], reference[n], frequency_hz[n])
-
-
-@numba.njit
-def _run_multichannel(kernel, state, params, errors, reference, frequency_hz, out):
+def _run_generic(kernel, state, params, errors, reference, frequency_hz, out):
     for n in range(errors.shape[0]):
         kernel(state, params, errors[n], reference[n], frequency_hz[n], out[n])
 
@@ -94,26 +90,15 @@ class Runtime:
         self.controller.reset()
 
     def run(self, error, reference=None, frequency_hz=None) -> np.ndarray:
-        """Step through whole arrays (open loop, e.g. a recorded run); return the commands
-        ((n,) error -> (n,); multichannel: (n, n_err) errors -> (n, n_cmd))."""
-        if self.controller.multichannel:
-            return self._run_multichannel(error, reference, frequency_hz)
-        e = np.ascontiguousarray(error, dtype=float)
-        nan = np.full(e.size, np.nan)
-        r = nan if reference is None else np.ascontiguousarray(reference, dtype=float)
-        f = nan if frequency_hz is None else np.ascontiguousarray(frequency_hz, dtype=float)
-        out = np.empty(e.size)
-        c = self.controller
-        if c.kernel is controller_kernel:
-            _run(c.state, c.params, e, r, f, out)
-        else:
-            _run_generic(c.kernel, c.state, c.params, e, r, f, out)
-        return out
-
-    def _run_multichannel(self, errors, reference, frequency_hz) -> np.ndarray:
+        """Step through whole arrays (open loop, e.g. a recorded run); return the commands:
+        (n, n_err) errors and (n, n_ref) references -> (n, n_cmd); a (1, 1) controller also
+        takes (n,) errors and references and then returns (n,)."""
         c = self.controller
         n_err, n_cmd = c.channel_counts
-        e = np.ascontiguousarray(errors, dtype=float)
+        e = np.ascontiguousarray(error, dtype=float)
+        flat = e.ndim == 1 and (n_err, n_cmd) == (1, 1)
+        if flat:
+            e = e[:, None]
         if e.ndim != 2 or e.shape[1] != n_err:
             raise InputError(f"errors: expected an (n, {n_err}) array, got shape {e.shape}")
         n = e.shape[0]
@@ -123,8 +108,11 @@ class Runtime:
              else np.ascontiguousarray(frequency_hz, dtype=float))
         if f.shape != (n,):
             raise InputError(f"frequency_hz: expected shape ({n},), got {f.shape}")
-        if r.shape[1] < c.reference_count:
+        if c.multichannel and r.shape[1] < c.reference_count:
             raise InputError(f"reference: {r.shape[1]} channels for {c.reference_count}")
         out = np.zeros((n, n_cmd))
-        _run_multichannel(c.kernel, c.state, c.params, e, r, f, out)
-        return out
+        if c.kernel is controller_kernel:
+            _run(c.state, c.params, e, r, f, out)
+        else:
+            _run_generic(c.kernel, c.state, c.params, e, r, f, out)
+        return out[:, 0] if flat else out

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from design.closed_loop_multichannel import run_closed_loop_multichannel
+from design.closed_loop import run_closed_loop
 from design.controllers import design_controller
 from design.export import load_controller
 from design.noise import gaussian_pair
@@ -134,8 +134,8 @@ def run_on_base(controller, plant, base, on=0, errors=(0, 1)):
     """(errors, commands) of ``controller`` on ``plant`` driven by ``base`` (no reference, no
     frequency track), switched on at sample ``on``."""
     n = base.shape[0]
-    return run_closed_loop_multichannel(controller, plant, plant.new_state(0), base,
-                                        np.full(n, np.nan), np.zeros((n, 0)), list(errors), on)
+    return run_closed_loop(controller, plant, plant.new_state(0), base, np.full(n, np.nan),
+                           np.zeros((n, 0)), list(errors), on)[:2]
 
 
 def seat_case(kind, n):

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from mimo_fir_plant import two_by_two
 
-from design.closed_loop_multichannel import (
-    run_closed_loop_multichannel,
-    run_closed_loop_multichannel_probed,
+from design.closed_loop import (
+    run_closed_loop,
+    run_closed_loop_probed,
 )
 from design.controllers import design_controller
 from design.plants import build_plant
@@ -105,15 +105,15 @@ def test_probed_loop_is_the_loop_and_stores_the_state_before_each_sample(ideal):
     base = np.column_stack([np.sin(2 * np.pi * 6.0 * t), 0.5 * np.cos(2 * np.pi * 12.0 * t)])
     args = (base, np.full(N, np.nan), np.zeros((N, 0)), [0, 1], 200)
     controller.reset()
-    on, commands = run_closed_loop_multichannel(controller, ideal, ideal.new_state(0), *args)
+    on, commands, _ = run_closed_loop(controller, ideal, ideal.new_state(0), *args)
     controller.reset()
     probe = actuator_probe(ideal.actuator_states)
-    on2, commands2, probed = run_closed_loop_multichannel_probed(
+    on2, commands2, _, probed = run_closed_loop_probed(
         controller, ideal, ideal.new_state(0), *args, probe)
     np.testing.assert_array_equal(on, on2)
     np.testing.assert_array_equal(commands, commands2)
     assert np.max(np.abs(commands[STEADY])) > 1.0
     np.testing.assert_array_equal(probed, _stepped(ideal, base, commands)[:, probe])
     with pytest.raises(InputError, match="probed state indices"):
-        run_closed_loop_multichannel_probed(controller, ideal, ideal.new_state(0), *args,
-                                            [ideal.initial_state.size])
+        run_closed_loop_probed(controller, ideal, ideal.new_state(0), *args,
+                               [ideal.initial_state.size])

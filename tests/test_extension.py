@@ -30,10 +30,11 @@ TOY_CODE = 90  # a code no built-in kind uses
 
 
 @numba.njit
-def toy_gain_kernel(state, params, error, reference, frequency_hz):
-    """Proportional feedback u = -k e (params[P_HEADER] = k), limited like every kind."""
+def toy_gain_kernel(state, params, errors, reference, frequency_hz, commands_out):
+    """Proportional feedback u = -k e (params[P_HEADER] = k), limited like every kind: the
+    (1, 1) case of the one kernel interface."""
     state[S_COUNT] += 1.0
-    return clip(params, -params[P_HEADER] * error)
+    commands_out[0] = clip(params, -params[P_HEADER] * errors[0])
 
 
 def build_toy_gain(coefficients: dict, fs_hz: float, limits: dict, where: str):

@@ -17,7 +17,7 @@ from mimo_fir_plant import (
     tone_amplitude,
 )
 
-from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
+from design.closed_loop import ganged_secondary, run_closed_loop
 from design.controllers import design_controller, mimo_rules
 from seatbase.errors import InputError
 from sysid.mimo import MimoPath
@@ -142,8 +142,8 @@ def test_broadband_mc_cancels_random_heave_and_pitch_where_the_ganged_one_leaves
     track, tail = np.full(n, np.nan), slice(n - 2000, n)
 
     def run(controller, on=0):
-        return run_closed_loop_multichannel(controller, plant, plant.new_state(0), base, track,
-                                            base, [0, 1], on)[0][tail]
+        return run_closed_loop(controller, plant, plant.new_state(0), base, track, base,
+                               [0, 1], on)[0][tail]
 
     controller = design_controller("fxlms-broadband-mc", s, p, filter_taps=32)
     assert controller.reference_count == 2

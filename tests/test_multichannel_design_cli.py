@@ -9,7 +9,7 @@ from cli_checks import expect_bad
 from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
 
 from activeseat.cli import main
-from design.closed_loop_multichannel import run_closed_loop_multichannel
+from design.closed_loop import run_closed_loop
 from design.runtime import Runtime
 from sysid.timeseries import write_recording
 
@@ -42,9 +42,8 @@ def test_identify_design_run_a_two_by_two_controller_from_files(tmp_path, capsys
     base = np.column_stack([sum(np.sin(2 * np.pi * f * t) for f in TONES),
                             sum(0.8 * np.cos(2 * np.pi * f * t) for f in TONES)])
     off = plant.simulate(base, np.zeros((t.size, 2)), seed=2)
-    on, _ = run_closed_loop_multichannel(runtime.controller, plant, plant.new_state(2), base,
-                                         np.full(t.size, np.nan), np.zeros((t.size, 0)),
-                                         [0, 1], 0)
+    on, _, _ = run_closed_loop(runtime.controller, plant, plant.new_state(2), base,
+                               np.full(t.size, np.nan), np.zeros((t.size, 0)), [0, 1], 0)
     last = slice(-1000, None)
     for c in range(2):
         for f in TONES:

@@ -19,7 +19,7 @@ from mimo_fir_plant import (
     tone_amplitude,
 )
 
-from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
+from design.closed_loop import ganged_secondary, run_closed_loop
 from design.controllers import design_controller, lqg_mc_model, mimo_rules
 from design.export import load_controller
 from seatbase.errors import InputError
@@ -207,7 +207,7 @@ def test_lqg_mc_on_the_validated_bounce_pitch_twin():
     ganged = design_controller("lqg", PathModel("fir", fs, "u", "e", ganged_secondary(s_taps)),
                                frequencies_hz=tones, command_limit=limit)
     for controller, errors in ((multi, scenario.error_sensors), (ganged, [scenario.error_sensor])):
-        on, _ = run_closed_loop_multichannel(
+        on, _, _ = run_closed_loop(
             controller, plant, plant.new_state(0), base, np.full(n, np.nan), np.zeros((n, 0)),
             [plant.sensor_index(e) for e in errors], round(scenario.switch_on_s * fs))
         assert controller.watchdog_events == 0

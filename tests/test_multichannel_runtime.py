@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from mimo_fir_plant import FS, mimo_fir_plant, refused_file, two_by_two
 
-from design.closed_loop_multichannel import run_closed_loop_multichannel
+from design.closed_loop import run_closed_loop
 from design.controllers import design_controller
 from design.export import c_header, load_controller, write_controller
 from design.runtime import Runtime
@@ -60,8 +60,8 @@ def _recorded_run(path, plant, kind):
     controller = load_controller(path)
     track = f if tracking else np.full(N, np.nan)
     reference = base if controller.reference_count else np.zeros((N, 0))
-    outputs, commands = run_closed_loop_multichannel(controller, plant, plant.new_state(0), base,
-                                                     track, reference, [0, 1], 0)
+    outputs, commands, _ = run_closed_loop(controller, plant, plant.new_state(0), base, track,
+                                           reference, [0, 1], 0)
     return outputs, reference, track, commands
 
 

@@ -23,23 +23,28 @@ def _subparser(name: str) -> argparse.ArgumentParser:
 
 
 def test_every_builtin_kind_is_dispatched_to_its_own_kernel():
-    # multichannel kinds take array I/O and are passed to their loops as functions
-    single = {name: kind for name, kind in CONTROLLER_KINDS.items() if kind.channels == "single"}
-    assert sorted(BUILTIN_CODES) == sorted(k.code for k in single.values())
+    # one array interface for every kind: a single-channel kind is the (1, 1) case
+    assert sorted(BUILTIN_CODES) == sorted(k.code for k in CONTROLLER_KINDS.values())
     rng = np.random.default_rng(0)
-    error = 0.1 * rng.standard_normal(400)
-    reference = rng.standard_normal(400)
-    for name, kind in single.items():
-        scenario = "sim-harmonics-4-8-12"
+    n = 400
+    for name, kind in CONTROLLER_KINDS.items():
+        multi = kind.channels == "multi"
+        scenario = "rig-bounce-pitch" if multi else "sim-harmonics-4-8-12"
+        if multi and kind.uses_reference:
+            scenario = "rig-road-bounce-pitch"
         a = design_for(scenario, name, 0, 1.0)
         b = design_for(scenario, name, 0, 1.0)
         assert int(a.params[0]) == kind.code
-        fundamental = np.full(400, 4.0)
-        via_dispatch = [controller_kernel(a.state, a.params, e, r, f)
-                        for e, r, f in zip(error, reference, fundamental, strict=True)]
-        own = [kind.kernel(b.state, b.params, e, r, f)
-               for e, r, f in zip(error, reference, fundamental, strict=True)]
-        assert np.any(np.asarray(own) != 0.0), name
+        n_err, n_cmd = a.channel_counts
+        errors = 0.1 * rng.standard_normal((n, n_err))
+        reference = rng.standard_normal((n, 2))
+        fundamental = np.full(n, 6.0 if multi else 4.0)
+        via_dispatch, own = np.zeros((n, n_cmd)), np.zeros((n, n_cmd))
+        for k in range(n):
+            controller_kernel(a.state, a.params, errors[k], reference[k], fundamental[k],
+                              via_dispatch[k])
+            kind.kernel(b.state, b.params, errors[k], reference[k], fundamental[k], own[k])
+        assert np.any(own != 0.0), name
         np.testing.assert_array_equal(via_dispatch, own)
 
 

@@ -39,7 +39,7 @@ _CACHE_SIZE = 32
 
 def controller_names() -> tuple[str, ...]:
     """The registered single-channel controller kinds, sorted (the benchmark's ``all``; the
-    multichannel kinds run on multichannel plants, :mod:`design.closed_loop_multichannel`)."""
+    multichannel kinds run on multichannel plants, :mod:`design.closed_loop`)."""
     return tuple(sorted(name for name, kind in CONTROLLER_KINDS.items()
                         if kind.channels == "single"))
 
@@ -261,6 +261,17 @@ def run_controller(scenario: Scenario, controller_name: str, seed: int, controll
     return controller
 
 
+def secondary_path_error(scenario: Scenario, fs_hz: float,
+                         secondary_error: tuple[float, float] | None):
+    """The command path of a (gain_db, phase_deg) secondary-path error at the first target of
+    the first segment (:func:`design.closed_loop.command_path`, on every command);
+    :data:`design.closed_loop.NO_COMMAND_PATH` when there is none."""
+    if secondary_error is None:
+        return NO_COMMAND_PATH
+    return command_path(float(secondary_error[0]), float(secondary_error[1]),
+                        scenario.segments[0].frequencies_hz[0], fs_hz)
+
+
 def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
                  controller=None, secondary_error: tuple[float, float] | None = None) -> RunData:
     """Run one (scenario, controller, seed) and compute its record; keep the arrays.
@@ -277,13 +288,12 @@ def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
     _check_channels(scenario, controller_name)
     seed = _check_seed(seed)
     plant = scenario_plant(scenario)
+    path = secondary_path_error(scenario, plant.fs_hz, secondary_error)
     if plant.multichannel:
-        if secondary_error is not None:
-            raise InputError(f"scenario {scenario.name}: secondary-path errors (robustness) are "
-                             "not available on a multichannel plant")
         from design.benchmark.multichannel import simulate_run_multichannel
 
-        return simulate_run_multichannel(scenario, controller_name, seed, controller)
+        return simulate_run_multichannel(scenario, controller_name, seed, controller, path,
+                                         secondary_error)
     fs = plant.fs_hz
     exc = base_signal(scenario, seed, fs)
     base = table_base(plant, scenario, seed)
@@ -293,10 +303,6 @@ def simulate_run(scenario: str | Scenario, controller_name: str, seed: int = 0,
     lo, hi = ctrl.weights_range
     hi = min(hi, lo + MAX_TRACE)
     pstate = plant.new_state(seed)
-    path = NO_COMMAND_PATH
-    if secondary_error is not None:
-        path = command_path(float(secondary_error[0]), float(secondary_error[1]),
-                            scenario.segments[0].frequencies_hz[0], fs)
     on, commands, trace, probed = run_closed_loop_probed(
         ctrl, plant, pstate, base, exc.fundamental_hz, reference,
         plant.sensor_index(scenario.error_sensor), switch_on,

@@ -6,11 +6,11 @@ For each run, as for a single-channel scenario (:mod:`.harness`): the scenario's
 (n_err, n_cmd, L) and P (n_err, n_base, L) identified off-line on it at the scenario's
 ``error_sensors`` (:func:`design.benchmark.identification.identify_multichannel_paths`, cached
 by the scenario's content); the controller designed by its kind's default rules; then the
-multichannel closed loop (:mod:`design.closed_loop_multichannel`) and, with the same seed, the
+multichannel closed loop (:mod:`design.closed_loop`) and, with the same seed, the
 uncontrolled plant. A multichannel kind (``channels == "multi"``) takes every error and drives
 every actuator; a single-channel kind runs *ganged* (the actuators driven alike, as every
 controller of the thesis drives the rig's two), designed on the path it sees
-(:func:`design.closed_loop_multichannel.ganged_secondary`) with the scenario's
+(:func:`design.closed_loop.ganged_secondary`) with the scenario's
 ``error_sensor`` (the pan centre's heave) as its error. The record has the single-channel
 record's fields (:func:`.record.build_record`) for every sensor, the derived
 ``seat_pan_heave`` and ``seat_pan_pitch`` included, plus ``error_sensors``, ``command_names``,
@@ -38,7 +38,7 @@ from design.benchmark.harness import (
 )
 from design.benchmark.identification import identify_multichannel_paths
 from design.benchmark.record import build_record, power_results
-from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel_probed
+from design.closed_loop import NO_COMMAND_PATH, ganged_secondary, run_closed_loop_probed
 from design.controllers import CONTROLLER_KINDS, controller_kind, design_controller
 from design.plants.shaker_table import actual_base_multichannel
 from design.power import actuator_probe
@@ -143,8 +143,10 @@ seed); read-only."""
 
 
 def simulate_run_multichannel(scenario: Scenario, controller_name: str, seed: int = 0,
-                              controller=None) -> RunData:
-    """Run one (multichannel scenario, controller, seed); see the module docstring."""
+                              controller=None, path=NO_COMMAND_PATH,
+                              secondary_error=None) -> RunData:
+    """Run one (multichannel scenario, controller, seed); see the module docstring. ``path``:
+    the command path of the ``secondary_error`` (gain_db, phase_deg) on every command."""
     t0 = time.perf_counter()
     check_controller(controller_name)
     plant = _check_scenario(scenario)
@@ -157,9 +159,10 @@ def simulate_run_multichannel(scenario: Scenario, controller_name: str, seed: in
     errors = scenario.error_sensors if multi else (scenario.error_sensor,)
     switch_on = round(scenario.switch_on_s * fs)
     pstate = plant.new_state(seed)
-    on, commands, probed = run_closed_loop_multichannel_probed(
+    on, commands, _, probed = run_closed_loop_probed(
         ctrl, plant, pstate, base, exc.fundamental_hz, reference_signal(plant, base, seed),
-        [plant.sensor_index(s) for s in errors], switch_on, actuator_probe(plant.actuator_states))
+        [plant.sensor_index(s) for s in errors], switch_on, actuator_probe(plant.actuator_states),
+        path=path)
     off = uncontrolled_multichannel(scenario, seed)
     record = build_record(scenario, controller_name, seed, plant, exc, off, on, commands,
                           plant.counters(pstate), ctrl, switch_on)
@@ -172,6 +175,9 @@ def simulate_run_multichannel(scenario: Scenario, controller_name: str, seed: in
         "command_peak_per_channel": np.max(np.abs(after), axis=0).tolist(),
         "command_rms_per_channel": np.sqrt(np.mean(after**2, axis=0)).tolist(),
     })
+    if secondary_error is not None:
+        record["secondary_error"] = {"gain_db": float(secondary_error[0]),
+                                     "phase_deg": float(secondary_error[1])}
     record["wall_s"] = time.perf_counter() - t0
     return RunData(scenario, fs, plant.sensor_names, off, on, commands, np.zeros((0, 0)),
                    TRACE_EVERY, record)

@@ -6,9 +6,10 @@ Each kind is one module that registers a :class:`~design.controllers.registry.Co
 ``design_controller(kind, secondary, primary=None, options=None, **option_values)`` designs a
 controller from identified paths (``sysid.paths.PathModel`` or any object with ``taps``,
 ``fs_hz``, ``input``, ``output``) by the kind's default rules and returns a
-:class:`Controller` whose ``kernel`` (numba) runs one sample:
-``kernel(state, params, error, reference, frequency_hz) -> command``. Layouts of ``params``
-and ``state`` are in ``common`` (header) and in each kind's module.
+:class:`Controller` whose ``kernel`` (numba) runs one sample, the same interface for every
+kind: ``kernel(state, params, errors, reference, frequency_hz, commands_out)`` (a
+single-channel kind is the (1, 1) case). Layouts of ``params`` and ``state`` are in
+``common`` (header) and in each kind's module.
 """
 
 from __future__ import annotations

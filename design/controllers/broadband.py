@@ -36,6 +36,7 @@ from design.controllers.common import (
     clip,
     finite_array,
     finite_number,
+    first_reference,
     header_params,
     reference_inputs,
     trip,
@@ -60,8 +61,15 @@ ST_PX, ST_PF, ST_POW, ST_W = 2, 3, 4, 5
 
 
 @cached_kernel()
-def broadband_kernel(state, params, error, reference, frequency_hz):
-    """Broadband FXLMS kernel (contract signature); returns the limited command."""
+def broadband_kernel(state, params, errors, reference, frequency_hz, commands_out):
+    """Broadband FXLMS: the kernel (array interface, the (1, 1) case)."""
+    commands_out[0] = broadband_sample(state, params, errors[0], first_reference(reference),
+                                      frequency_hz)
+
+
+@cached_kernel()
+def broadband_sample(state, params, error, reference, frequency_hz):
+    """One sample of the broadband FXLMS: one error in, the limited command out."""
     lw = int(params[BB_LW])
     ls = int(params[BB_LS])
     nx = max(lw, ls)

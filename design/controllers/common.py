@@ -63,6 +63,15 @@ def error_ok(params, error):
 
 
 @cached_kernel()
+def first_reference(reference):
+    """The first channel of a reference row (n_ref,) (NaN when there is none): what a kind
+    that reads one reference takes from the array interface."""
+    if reference.size > 0:
+        return reference[0]
+    return math.nan
+
+
+@cached_kernel()
 def reference_inputs(state, params, error, reference):
     """Count one sample of a kernel driven by the reference accelerometer; return the
     reference (0 if it is not finite) and whether both it and the error are usable."""

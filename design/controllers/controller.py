@@ -74,7 +74,7 @@ class Controller:
 
     @property
     def multichannel(self) -> bool:
-        """True for a multichannel kind (array I/O: :meth:`step_multichannel`)."""
+        """True for a kind whose channel counts are in its params (``channels == "multi"``)."""
         return self.kind.channels == "multi"
 
     @property
@@ -109,25 +109,27 @@ class Controller:
 
     def step(self, error: float, reference: float | None = None,
              frequency_hz: float | None = None) -> float:
-        """Run one sample; return the command (in the unit of the S identification input)."""
-        if self.multichannel:
-            raise InputError(f"controller {self.name}: is multichannel (use step_multichannel)")
-        r = _NAN if reference is None else float(reference)
-        f = _NAN if frequency_hz is None else float(frequency_hz)
-        return float(self.kernel(self.state, self.params, float(error), r, f))
+        """Run one sample of a (1, 1) controller; return the command (in the unit of the S
+        identification input). ``reference``: the first reference channel (None: none)."""
+        if self.channel_counts != (1, 1):
+            raise InputError(f"controller {self.name}: has {self.channel_counts[0]} errors and "
+                             f"{self.channel_counts[1]} commands (use step_multichannel)")
+        r = np.zeros(0) if reference is None else np.array([float(reference)])
+        out = np.zeros(1)
+        self.kernel(self.state, self.params, np.array([float(error)]), r,
+                    _NAN if frequency_hz is None else float(frequency_hz), out)
+        return float(out[0])
 
     def step_multichannel(self, errors, reference=None, frequency_hz: float | None = None
                           ) -> np.ndarray:
-        """Run one sample of a multichannel kind: (n_err,) errors -> (n_cmd,) commands."""
-        if not self.multichannel:
-            raise InputError(f"controller {self.name}: is single-channel (use step)")
+        """Run one sample: (n_err,) errors -> (n_cmd,) commands (a single-channel kind: (1,))."""
         n_err, n_cmd = self.channel_counts
         e = np.ascontiguousarray(errors, dtype=np.float64).ravel()
         if e.size != n_err:
             raise InputError(f"errors: {e.size} values for {n_err} error channels")
         r = (np.zeros(0) if reference is None
              else np.ascontiguousarray(reference, dtype=np.float64).ravel())
-        if r.size < self.reference_count:
+        if self.multichannel and r.size < self.reference_count:
             raise InputError(f"reference: {r.size} values for {self.reference_count} "
                              "reference channels")
         f = _NAN if frequency_hz is None else float(frequency_hz)

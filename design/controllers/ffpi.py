@@ -38,6 +38,7 @@ from design.controllers.common import (
     P_UMAX,
     clip,
     finite_number,
+    first_reference,
     header_params,
     reference_inputs,
     response_at,
@@ -59,8 +60,15 @@ SETTINGS = ("rule", "table-6.2", "section-6.3.2")
 
 
 @cached_kernel()
-def ffpi_kernel(state, params, error, reference, frequency_hz):
-    """Feedforward lead-lag + PI kernel (contract signature); returns the limited command."""
+def ffpi_kernel(state, params, errors, reference, frequency_hz, commands_out):
+    """Feedforward lead-lag + PI: the kernel (array interface, the (1, 1) case)."""
+    commands_out[0] = ffpi_sample(state, params, errors[0], first_reference(reference),
+                                 frequency_hz)
+
+
+@cached_kernel()
+def ffpi_sample(state, params, error, reference, frequency_hz):
+    """One sample of the feedforward lead-lag + PI: one error in, the limited command out."""
     x, ok = reference_inputs(state, params, error, reference)
     if not ok:
         trip(state, params, ST_XPREV, ST_INT + 1)

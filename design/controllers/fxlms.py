@@ -70,6 +70,7 @@ from design.controllers.common import (
     error_ok,
     finite_array,
     finite_number,
+    first_reference,
     header_params,
     steps_and_leakage,
     trip,
@@ -216,8 +217,15 @@ def anti_windup(state, params, lo, hi, u):
 
 
 @cached_kernel()
-def fxlms_kernel(state, params, error, reference, frequency_hz):
-    """Narrow-band FXLMS kernel (contract signature); returns the limited command."""
+def fxlms_kernel(state, params, errors, reference, frequency_hz, commands_out):
+    """Narrow-band FXLMS: the kernel (array interface, the (1, 1) case)."""
+    commands_out[0] = fxlms_sample(state, params, errors[0], first_reference(reference),
+                                  frequency_hz)
+
+
+@cached_kernel()
+def fxlms_sample(state, params, error, reference, frequency_hz):
+    """One sample of the narrow-band FXLMS: one error in, the limited command out."""
     m_count = int(params[NB_M])
     lo = ST_PH + m_count
     hi = ST_PH + 3 * m_count
@@ -275,29 +283,15 @@ def validate_narrowband(coefficients: dict, fs_hz: float, where: str) -> dict:
     f0 = math.nan if f0 is None else finite_number(f0, f"{where}.fundamental_hz", positive=True)
     if mode == 0 and not normalised:
         rules.check_narrowband_steps(steps, taps, fs_hz, values, f"{where}.step_sizes")
-    return {
-        "mode": mode,
-        "values": values,
-        "steps": steps,
-        "keep": 1.0 - leak,
-        "normalised": normalised,
-        "floor": floor,
-        "taps": taps,
-        "f0": f0,
-    }
+    return {"mode": mode, "values": values, "steps": steps, "keep": 1.0 - leak,
+            "normalised": normalised, "floor": floor, "taps": taps, "f0": f0}
 
 
 def narrowband_params(checked: dict) -> list[float]:
     """The kind-specific params slots of a narrow-band controller (layout in the docstring)."""
     values = checked["values"]
-    out = [
-        float(values.size),
-        float(checked["taps"].size),
-        float(checked["mode"]),
-        1.0 if checked["normalised"] else 0.0,
-        checked["floor"],
-        checked["f0"],
-    ]
+    out = [float(values.size), float(checked["taps"].size), float(checked["mode"]),
+           1.0 if checked["normalised"] else 0.0, checked["floor"], checked["f0"]]
     for v, mu, keep in zip(values, checked["steps"], checked["keep"], strict=True):
         out += [float(v), float(mu), float(keep)]
     return out + [float(t) for t in checked["taps"]]

@@ -59,6 +59,7 @@ from design.controllers.common import (
     error_ok,
     finite_array,
     finite_number,
+    first_reference,
     header_params,
     trip,
     weights_bad,
@@ -86,8 +87,15 @@ STABILITY_MARGIN = 1.0 - 1e-9
 
 
 @cached_kernel()
-def lqg_kernel(state, params, error, reference, frequency_hz):
-    """LQG kernel (contract signature); returns the limited command."""
+def lqg_kernel(state, params, errors, reference, frequency_hz, commands_out):
+    """LQG: the kernel (array interface, the (1, 1) case)."""
+    commands_out[0] = lqg_sample(state, params, errors[0], first_reference(reference),
+                                frequency_hz)
+
+
+@cached_kernel()
+def lqg_sample(state, params, error, reference, frequency_hz):
+    """One sample of LQG: one error in, the limited command out."""
     n = int(params[LQ_N])
     a0 = LQ_A
     b0 = a0 + n * n

@@ -38,6 +38,7 @@ from design.controllers.common import (
     clip,
     error_ok,
     finite_number,
+    first_reference,
     header_params,
     trip,
     weights_bad,
@@ -55,8 +56,15 @@ FBLMS_HEADER = 4  # sysid.adaptive: [0] pos, [1] blocks, [2] diverged, [3] last 
 
 
 @cached_kernel()
-def online_kernel(state, params, error, reference, frequency_hz):
-    """FXLMS with on-line FBLMS modelling (contract signature); returns the limited command."""
+def online_kernel(state, params, errors, reference, frequency_hz, commands_out):
+    """FXLMS with on-line FBLMS modelling: the kernel (array interface, the (1, 1) case)."""
+    commands_out[0] = online_sample(state, params, errors[0], first_reference(reference),
+                                   frequency_hz)
+
+
+@cached_kernel()
+def online_sample(state, params, error, reference, frequency_hz):
+    """One sample of the FXLMS with on-line FBLMS modelling: the limited command."""
     m_count = int(params[fxlms.NB_M])
     n_taps = int(params[fxlms.NB_L])
     t_init = fxlms.NB_CH + 3 * m_count

@@ -50,7 +50,9 @@ class ControllerKind:
     build : (coefficients, fs_hz, limits, where) -> (params, state, (lo, hi) of the weights).
     design : (secondary, primary, options) -> (coefficients, design notes).
     options : the kind's frozen options dataclass (a :class:`DesignOptions`).
-    kernel : the one-sample numba kernel (state, params, error, reference, frequency_hz).
+    kernel : the one-sample numba kernel, the one array interface of every kind:
+        ``kernel(state, params, errors (n_err,), reference (n_ref,), frequency_hz,
+        commands_out (n_cmd,)) -> None`` (a single-channel kind is the (1, 1) case).
     uses_reference : the kernel reads the base (reference) accelerometer.
     tracks_frequency : (options) -> whether the kernel follows a measured fundamental.
     default_weight_limit : (coefficients, options) -> weight limit when none is given.
@@ -59,10 +61,10 @@ class ControllerKind:
         other levels).
     coefficients_schema : JSON Schema of the ``coefficients`` block.
     description : one line for help texts.
-    channels : "single" (one error in, one command out: ``kernel(state, params, error,
-        reference, frequency_hz) -> command``) or "multi" (array I/O: ``kernel(state, params,
-        errors (n_err,), reference (n_ref,), frequency_hz, commands_out (n_cmd,)) -> None``,
-        run by :mod:`design.closed_loop_multichannel`; compiled once per process).
+    channels : "single" (the (1, 1) case: one error, one command, no channel counts in
+        ``params``) or "multi" (n_err, n_cmd (and n_ref) in ``params[8:11]``, a ``channels``
+        block in CONTROLLER.json). Both run in :mod:`design.closed_loop` through the same
+        kernel interface; a one-command kind on a plant with several actuators runs ganged.
     """
 
     name: str
