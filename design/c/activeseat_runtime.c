@@ -1,6 +1,7 @@
 /* activeseat reference runtime (C99): see activeseat_runtime.h. */
 #include "activeseat_runtime.h"
 #include "activeseat_internal.h"
+#include "activeseat_kinds.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -554,7 +555,7 @@ static double broadband_step(double *state, const double *params, double error,
 
 size_t as_work_length(const double *params)
 {
-    if ((long)params[P_KIND] == 2) {
+    if ((long)params[P_KIND] == AS_KIND_FXLMS_ONLINE) {
         return (size_t)(8.0 * params[NB_L]);
     }
     return 1;
@@ -572,13 +573,13 @@ double as_step(double *state, const double *params, double error, double referen
                double frequency_hz, double *work)
 {
     long kind = (long)params[P_KIND];
-    if (kind == 1) {
+    if (kind == AS_KIND_FXLMS) {
         return fxlms_step(state, params, error, frequency_hz);
     }
-    if (kind == 2) {
+    if (kind == AS_KIND_FXLMS_ONLINE) {
         return online_step(state, params, error, frequency_hz, work);
     }
-    if (kind == 3) {
+    if (kind == AS_KIND_FXLMS_BROADBAND) {
         return broadband_step(state, params, error, reference);
     }
     state[S_EVENTS] += 1.0;

@@ -5,6 +5,7 @@
  * follows the numba kernels. See activeseat_runtime.h. */
 #include "activeseat_runtime.h"
 #include "activeseat_internal.h"
+#include "activeseat_kinds.h"
 
 #include <math.h>
 
@@ -29,10 +30,6 @@
 #define ANTI_WINDUP_GAIN 0.01
 #define FB_HEADER 4
 #define FB_DIVERGED_LEVEL 1e100
-#define CODE_MC 11
-#define CODE_MC_ONLINE 12
-#define CODE_BROADBAND_MC 13
-#define CODE_LQG_MC 14
 
 static const double TWO_PI = 6.283185307179586;
 
@@ -456,7 +453,7 @@ static void online_mc_step(double *state, const double *params, const double *er
 
 size_t as_work_length_multichannel(const double *params)
 {
-    if ((long)params[P_KIND] == CODE_MC_ONLINE) {
+    if ((long)params[P_KIND] == AS_KIND_FXLMS_MC_ONLINE) {
         return (size_t)((2.0 * params[P_NCMD] + 4.0) * 2.0 * params[MC_L]);
     }
     return 1;
@@ -467,19 +464,19 @@ void as_step_multichannel(double *state, const double *params, const double *err
                           double *work)
 {
     long kind = (long)params[P_KIND];
-    if (kind == CODE_BROADBAND_MC) {
+    if (kind == AS_KIND_FXLMS_BROADBAND_MC) {
         as_broadband_mc_step(state, params, errors, reference, commands_out);
         return;
     }
-    if (kind == CODE_LQG_MC) {
+    if (kind == AS_KIND_LQG_MC) {
         as_lqg_mc_step(state, params, errors, commands_out);
         return;
     }
-    if (kind == CODE_MC) {
+    if (kind == AS_KIND_FXLMS_MC) {
         fxlms_mc_step(state, params, errors, frequency_hz, commands_out);
         return;
     }
-    if (kind == CODE_MC_ONLINE) {
+    if (kind == AS_KIND_FXLMS_MC_ONLINE) {
         online_mc_step(state, params, errors, frequency_hz, commands_out, work);
         return;
     }
