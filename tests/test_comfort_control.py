@@ -188,3 +188,26 @@ def test_design_cli_takes_the_comfort_weighting(tmp_path, capsys):
     assert main(["design", "--secondary", str(tmp_path / "S.json"), "--controller", "ffpi",
                  "--frequencies", "6", "--comfort-weighting", "Wk", "--out", str(bad)]) == 2
     assert "no option 'comfort_weighting'" in capsys.readouterr().err and not bad.exists()
+
+
+def test_comfort_weighted_multichannel_fxlms_on_rig_twin_pitch():
+    # the per-tone weights of fxlms, on every error of the 2x2 FXLMS: steps x |Wk(f_k)|^2
+    from design import benchmark
+    from design.scenarios import base_signal
+
+    scenario = benchmark.resolve_scenario("rig-bounce-pitch")
+    fs = benchmark.scenario_plant(scenario).fs_hz
+    base_rms = float(np.std(base_signal(scenario, 0, fs).base_m_s2))
+    plain = benchmark.design_for(scenario, "fxlms-mc", 0, base_rms)
+    weighted = benchmark.design_for(scenario, "fxlms-mc", 0, base_rms,
+                                    {"comfort_weighting": "Wk"})
+    gains = iso2631.weighting_gain("Wk", [6.0, 12.0])
+    np.testing.assert_allclose(weighted.config["coefficients"]["step_sizes"],
+                               np.asarray(plain.config["coefficients"]["step_sizes"]) * gains**2,
+                               rtol=1e-12)
+    np.testing.assert_allclose(weighted.config["design"]["tone_weights"], gains, rtol=1e-12)
+    assert weighted.options.comfort_weighting == "Wk"
+    record = benchmark.simulate_run(scenario, "fxlms-mc", 0, controller=weighted).record
+    for sensor in scenario.error_sensors:
+        assert min(record["attenuation_db"][sensor].values()) > 20.0
+    assert record["comfort"]["gain_db"] > 10.0

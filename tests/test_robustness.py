@@ -222,3 +222,22 @@ def test_bad_inputs_are_one_line_and_write_nothing(files, tmp_path, capsys):
     (other_rate / "PLANT.toml").write_text(files["plant"].read_text())
     assert "500 Hz" in _bad(capsys, [*base[:4], str(other_rate / "PLANT.toml"), *base[5:]],
                             out, plot)
+
+
+def test_a_map_of_the_multichannel_fxlms_on_the_2x2_plant():
+    # every kind runs the one loop, so the command path (here on both actuators) maps any kind
+    from design import benchmark
+    from design.scenarios import base_signal
+
+    scenario = benchmark.resolve_scenario("rig-bounce-pitch")
+    fs = benchmark.scenario_plant(scenario).fs_hz
+    base_rms = float(np.std(base_signal(scenario, 0, fs).base_m_s2))
+    controller = benchmark.design_for(scenario, "fxlms-mc", 0, base_rms)
+    result = robustness_map(controller, None, scenario, (0.0,), (0.0, 150.0), duration_s=25.0)
+    assert result.controller["kind"] == "fxlms-mc" and result.plant["name"] == "rig-twin-pitch"
+    converged, diverged = result.points
+    assert not converged.diverged, converged.reasons
+    for sensor in scenario.error_sensors:
+        assert min(converged.attenuation_db[sensor].values()) > 20.0
+    assert diverged.diverged and diverged.phase_error_deg == 150.0
+    assert result.stability_edge["positive"]["diverged_deg"] == 150.0

@@ -24,6 +24,7 @@ from design.controllers import fxlms_mc_kernel as kern
 from design.controllers.common import finite_number, header_params, steps_and_leakage
 from design.controllers.registry import ControllerKind, DesignOptions, register_controller
 from seatbase.errors import InputError
+from sysid import iso2631
 
 CODE = kern.CODE
 
@@ -148,12 +149,24 @@ def design_mc_narrowband(secondary, options) -> tuple[dict, dict]:
                                               "harmonics")
     m_count = values.size
     rule, steps, text = _steps(options, targets, m_count, taps, fs)
+    tone_weights = None
+    if options.comfort_weighting is not None:
+        if targets is None:
+            raise InputError("comfort_weighting: needs the design frequencies (frequencies_hz, "
+                             "or harmonics with fundamental_hz)")
+        tone_weights = iso2631.weighting_gain(options.comfort_weighting, targets)
+        steps = steps * tone_weights**2
+        text += f"; times |{options.comfort_weighting}(f_k)|^2 (comfort weighting)"
     grid = np.linspace(0.0, 0.5 * fs, 513)
     peak_trace = float(np.max(np.sum(np.abs(mimo_rules.response_matrix(taps, fs, grid)) ** 2,
                                      axis=(1, 2))))
     floor = 1e-6 * peak_trace
     regularization = float(finite_number(options.regularization, "regularization", nonneg=True))
     notes: dict = {"step_rule": text}
+    if tone_weights is not None:
+        notes.update(comfort_weighting=options.comfort_weighting, tone_weights=tone_weights,
+                     objective=f"power of the {options.comfort_weighting}-weighted errors at "
+                               "the tones")
     if targets is not None:
         notes["design_frequencies_hz"] = targets
         notes["condition_numbers"] = mimo_rules.check_conditioning(taps, fs, targets,
@@ -195,6 +208,10 @@ class McNarrowbandOptions(DesignOptions):
     time_constant_s : the rule's convergence time constant tau (s).
     regularization : delta of the newton rule as a fraction of trace(S_hat^H S_hat).
     leakage : weight leakage per sample.
+    comfort_weighting : None or an ISO 2631-1 weighting name ("Wk", ...): every error is
+        weighted by |W(f_k)| at tone k, so each tone's step is multiplied by |W(f_k)|^2 (the
+        gradient of sum_k |W(f_k)|^2 |e_k|^2, as ``fxlms``; the stability check uses the
+        weighted steps).
     """
 
     frequencies_hz: tuple[float, ...] | None = None
@@ -205,6 +222,7 @@ class McNarrowbandOptions(DesignOptions):
     time_constant_s: float = rules.DEFAULT_TIME_CONSTANT_S
     regularization: float = mimo_rules.DEFAULT_REGULARIZATION
     leakage: float = 1e-6
+    comfort_weighting: str | None = None
 
 
 def design(secondary, primary, options: McNarrowbandOptions) -> tuple[dict, dict]:

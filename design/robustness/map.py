@@ -394,6 +394,8 @@ def robustness_map(controller: Controller | str | os.PathLike, plant: str | None
     scenario_duration = scn.duration_s
     scn, rule = _duration(scn, tau, duration_s)
     s_hat = ctrl.config["coefficients"].get("secondary_taps")
+    if np.ndim(s_hat) != 1:   # a multichannel S_hat (n_err, n_cmd, L): no single phase error
+        s_hat = None
     s_true = the_plant.true_secondary_taps
     model_deg = None
     if s_hat is not None and s_true is not None:
