@@ -123,40 +123,9 @@ def ganged_secondary(taps: np.ndarray) -> np.ndarray:
     return s.sum(axis=1).mean(axis=0)
 
 
-@cached_kernel(inline="always")
-def _sample_in(k, y, outputs, pstate, probe, probed, groups, e, switch_on_index):
-    """Store row k (sensors, probed states); return whether the controller runs, with its
-    errors ``e`` mixed from the sensors."""
-    for c in range(y.size):
-        outputs[k, c] = y[c]
-    for j in range(probe.size):
-        probed[k, j] = pstate[probe[j]]
-    if k < switch_on_index:
-        return False
-    for i in range(groups.shape[0]):
-        s = 0.0
-        for j in range(groups.shape[1]):
-            s += y[groups[i, j]]
-        e[i] = s / groups.shape[1]
-    return True
-
-
-@cached_kernel(inline="always")
-def _sample_out(k, uc, sources, u, commands, cstate, trace, record_lo, record_every, path,
-                path_state):
-    """Mix the controller's commands to the plant's, store them and the traced state, and
-    pass them through the command path."""
-    for j in range(sources.size):
-        u[j] = uc[sources[j]]
-        commands[k, j] = u[j]
-    if trace.shape[0] > 0 and k % record_every == 0:
-        for j in range(trace.shape[1]):
-            trace[k // record_every, j] = cstate[record_lo + j]
-    if path[0] != 0.0:
-        for j in range(u.size):
-            u[j] = _through_path(path, path_state[j], u[j])
-
-
+# The two loops below differ only in how they call the kernels (dispatch by code, or
+# first-class functions); the helpers are written out in both, which measured faster than
+# inlined numba helpers (benchmarks/closed_loop_speed.py).
 @cached_kernel()
 def _loop_builtin(cstate, cparams, plant_code, pstate, pparams, base, frequency_hz_track,
                   reference, groups, sources, n_ctrl_cmd, switch_on_index, n_sensors, trace,
@@ -169,11 +138,28 @@ def _loop_builtin(cstate, cparams, plant_code, pstate, pparams, base, frequency_
     e = np.zeros(groups.shape[0])
     uc = np.zeros(n_ctrl_cmd)
     u = np.zeros(sources.size)
+    g = groups.shape[1]
     for k in range(n):
-        if _sample_in(k, y, outputs, pstate, probe, probed, groups, e, switch_on_index):
+        for c in range(n_sensors):
+            outputs[k, c] = y[c]
+        for j in range(probe.size):
+            probed[k, j] = pstate[probe[j]]
+        if k >= switch_on_index:
+            for i in range(groups.shape[0]):
+                s = y[groups[i, 0]]
+                for j in range(1, g):
+                    s += y[groups[i, j]]
+                e[i] = s if g == 1 else s / g
             controller_kernel(cstate, cparams, e, reference[k], frequency_hz_track[k], uc)
-        _sample_out(k, uc, sources, u, commands, cstate, trace, record_lo, record_every, path,
-                    path_state)
+        for j in range(sources.size):
+            u[j] = uc[sources[j]]
+            commands[k, j] = u[j]
+        if trace.shape[0] > 0 and k % record_every == 0:
+            for j in range(trace.shape[1]):
+                trace[k // record_every, j] = cstate[record_lo + j]
+        if path[0] != 0.0:
+            for j in range(u.size):
+                u[j] = _through_path(path, path_state[j], u[j])
         plant_step(plant_code, pstate, pparams, base[k, 0], u[0], y)
     return outputs, commands, probed
 
@@ -190,11 +176,28 @@ def _loop_generic(ctrl_kernel, cstate, cparams, plant_kernel, pstate, pparams, b
     e = np.zeros(groups.shape[0])
     uc = np.zeros(n_ctrl_cmd)
     u = np.zeros(sources.size)
+    g = groups.shape[1]
     for k in range(n):
-        if _sample_in(k, y, outputs, pstate, probe, probed, groups, e, switch_on_index):
+        for c in range(n_sensors):
+            outputs[k, c] = y[c]
+        for j in range(probe.size):
+            probed[k, j] = pstate[probe[j]]
+        if k >= switch_on_index:
+            for i in range(groups.shape[0]):
+                s = y[groups[i, 0]]
+                for j in range(1, g):
+                    s += y[groups[i, j]]
+                e[i] = s if g == 1 else s / g
             ctrl_kernel(cstate, cparams, e, reference[k], frequency_hz_track[k], uc)
-        _sample_out(k, uc, sources, u, commands, cstate, trace, record_lo, record_every, path,
-                    path_state)
+        for j in range(sources.size):
+            u[j] = uc[sources[j]]
+            commands[k, j] = u[j]
+        if trace.shape[0] > 0 and k % record_every == 0:
+            for j in range(trace.shape[1]):
+                trace[k // record_every, j] = cstate[record_lo + j]
+        if path[0] != 0.0:
+            for j in range(u.size):
+                u[j] = _through_path(path, path_state[j], u[j])
         plant_kernel(pstate, pparams, base[k], u, y)
     return outputs, commands, probed
 
