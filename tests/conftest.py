@@ -42,8 +42,9 @@ def execute_notebook(monkeypatch, tmp_path):
 @pytest.fixture
 def c_replay(tmp_path_factory):
     """Return ``replay(controller, errors, references=None, frequencies_hz=None) -> (commands,
-    watchdog events)``: the single-channel C99 runtime of ``design/c`` (``replay_main.c``)
-    built with the controller's header and fed one sample a line (a missing column: nan).
+    watchdog events)``: the C99 runtime of ``design/c`` (one source for every kind) driven
+    through its (1, 1) entry ``as_step`` (``replay_main.c``), built with the controller's header
+    and fed one sample a line (a missing column: nan).
     Skips the test without gcc."""
     if shutil.which("gcc") is None:
         pytest.skip("gcc is not installed")

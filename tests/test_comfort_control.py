@@ -110,6 +110,9 @@ def test_c_runtime_equals_python_for_the_broadband_fxlms(c_replay, weighting):
     scale = float(np.max(np.abs(py_commands)))
     assert scale > 1e-3
     np.testing.assert_allclose(c_commands, py_commands, rtol=1e-9, atol=1e-9 * scale)
+    worst = np.max(np.abs(c_commands - py_commands)) / scale
+    print(f"fxlms-broadband ({weighting}): max |C - Python| / max|u| = {worst:.2e}")
+    assert worst <= 1e-12
     assert c_events == python.watchdog_events == 2
 
 

@@ -95,8 +95,9 @@ def test_runtime_replays_the_closed_loop_and_c_equals_python(seat, tmp_path, kin
     assert scale > 0.1
     np.testing.assert_allclose(c_commands, py_commands, rtol=1e-9, atol=1e-9 * scale)
     assert c_events == python.watchdog_events >= 1
-    print(f"{kind}: max |C - Python| / max|u| = "
-          f"{np.max(np.abs(c_commands - py_commands)) / scale:.2e}")
+    worst = np.max(np.abs(c_commands - py_commands)) / scale
+    print(f"{kind}: max |C - Python| / max|u| = {worst:.2e}")
+    assert worst <= 1e-12
 
 
 def _c_replay(folder: Path, controller, errors, reference, track):
@@ -106,9 +107,8 @@ def _c_replay(folder: Path, controller, errors, reference, track):
     exe = folder / "replay_mc"
     subprocess.run(
         ["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", f"-I{C_DIR}", f"-I{folder}",
-         str(C_DIR / "replay_mc_main.c"), str(C_DIR / "activeseat_runtime.c"),
-         str(C_DIR / "activeseat_runtime_mc.c"), str(C_DIR / "activeseat_runtime_mc_broadband.c"),
-         str(C_DIR / "activeseat_runtime_mc_lqg.c"), "-o", str(exe), "-lm"],
+         str(C_DIR / "replay_mc_main.c"), str(C_DIR / "activeseat_runtime.c"), "-o", str(exe),
+         "-lm"],
         check=True, capture_output=True, text=True,
     )
     lines = "".join(" ".join(float(v).hex() for v in (*e, *r, f)) + "\n"

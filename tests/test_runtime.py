@@ -149,3 +149,37 @@ def test_c_runtime_equals_python_runtime_on_a_recorded_run(c_replay, tmp_path, k
     assert c_events == python.watchdog_events == 1
     worst = np.max(np.abs(c_commands - py_commands)) / scale
     print(f"{kind}: max |C - Python| / max|u| = {worst:.2e}")
+    assert worst <= 1e-12
+
+
+@pytest.mark.parametrize("kind", ["lqg", "ffpi"])
+def test_c_runtime_equals_python_for_lqg_and_ffpi(c_replay, kind):
+    # the one C source runs every kind: the feedback LQG and the reference-driven FF+PI
+    s_taps = _s_taps()
+    secondary = PathModel("fir", FS, "u", "e", s_taps)
+    primary = PathModel("fir", FS, "x", "e", 0.5 * s_taps)
+    ctrl = design_controller(kind, secondary, primary,
+                             frequencies_hz=[5.0, 10.0] if kind == "lqg" else [5.0])
+    n = 8000
+    t = np.arange(n) / FS
+    x = np.sin(2 * math.pi * 5.0 * t) + 0.3 * np.sin(2 * math.pi * 10.0 * t + 0.2)
+    d = np.convolve(x, 0.5 * s_taps)[:n]
+    rt = Runtime(ctrl)
+    u = np.zeros(n + s_taps.size)
+    e = np.zeros(n)
+    size = s_taps.size
+    for k in range(n):
+        e[k] = d[k] + float(np.dot(s_taps[1:], u[k + 1 : size + k][::-1]))
+        u[size + k] = rt.step(e[k], x[k])
+    assert np.std(e[-2000:]) < 0.5 * np.std(d[-2000:])
+    e[3000] = np.nan  # a sensor drop-out: the watchdog path must agree too
+    python = Runtime(ctrl)
+    python.reset()
+    py_commands = python.run(e, x)
+    c_commands, c_events = c_replay(python.controller, e, x)
+    scale = float(np.max(np.abs(py_commands)))
+    assert scale > 0.1
+    worst = np.max(np.abs(c_commands - py_commands)) / scale
+    print(f"{kind}: max |C - Python| / max|u| = {worst:.2e}")
+    assert worst <= 1e-12
+    assert c_events == python.watchdog_events >= 1
