@@ -7,6 +7,7 @@ import argparse
 import json
 import sys
 
+from design.plants.simulation import write_simulated_recording
 from seatbase.errors import InputError
 from seatbase.files import atomic_write_json
 
@@ -226,7 +227,7 @@ def _record(args: argparse.Namespace) -> int:
     # independent white commands per actuator (uncorrelated: a MIMO path can be identified)
     command = args.command_rms * rng.standard_normal((base.shape[0], n_cmd) if n_cmd > 1
                                                      else base.shape[0])
-    plant.write_recording(args.out, base, command, seed=args.seed)
+    write_simulated_recording(plant, args.out, base, command, seed=args.seed)
     print(f"recorded {base.shape[0]} samples of {plant.name} ({', '.join(plant.sensor_names)}) "
           f"-> {args.out}")
     return 0

@@ -28,6 +28,7 @@ from design import benchmark
 from design.benchmark.identification import IDENT_DURATION_S
 from design.benchmark.run_plots import write_plots
 from design.export import design_from_files, export, write_controller
+from design.plants.simulation import write_simulated_recording
 from design.plants.twin_validation import SEED as VALIDATION_SEED
 from design.plants.twin_validation import validation_rows
 from design.robustness import robustness_map
@@ -132,8 +133,10 @@ def run_identification_stage(out_dir: str | Path, quick: bool = False, seed: int
     force = plant.identification_command_rms * rng.standard_normal(n)
     base = plant.identification_base_rms * rng.standard_normal(n)
     recordings = {
-        "secondary": plant.write_recording(out / "secondary_recording.csv", zeros, force, seed),
-        "primary": plant.write_recording(out / "primary_recording.csv", base, zeros, seed + 1),
+        "secondary": write_simulated_recording(plant, out / "secondary_recording.csv", zeros,
+                                               force, seed),
+        "primary": write_simulated_recording(plant, out / "primary_recording.csv", base, zeros,
+                                             seed + 1),
     }
     inputs = {"secondary": "command", "primary": "base_accel"}
     summary: dict = {"paths": {}, "fit_percent": {}, "plots": {}, "recordings": {}}

@@ -14,6 +14,7 @@ from design.plants.shaker_table import (
     actual_base_multichannel,
     table_motion,
 )
+from design.plants.simulation import simulate
 from seatbase.errors import InputError
 
 FS_HZ = 1000.0
@@ -70,16 +71,16 @@ def test_compiled_loop_equals_the_kernel_called_sample_by_sample():
         own.append(y.copy())
         plant.kernel(state, plant.params, b, u, y)
     np.testing.assert_array_equal(compiled, np.asarray(own))
-    np.testing.assert_array_equal(plant.simulate(base, cmd, seed=3), compiled)
+    np.testing.assert_array_equal(simulate(plant, base, cmd, seed=3), compiled)
 
 
 def test_simulate_refuses_wrong_shapes_and_nan(ideal_empty):
     with pytest.raises(InputError, match=r"\(n, 2\)"):
-        ideal_empty.simulate(np.zeros(10), np.zeros((10, 2)))
+        simulate(ideal_empty, np.zeros(10), np.zeros((10, 2)))
     with pytest.raises(InputError, match="samples"):
-        ideal_empty.simulate(np.zeros((10, 2)), np.zeros((9, 2)))
+        simulate(ideal_empty, np.zeros((10, 2)), np.zeros((9, 2)))
     with pytest.raises(InputError, match="finite"):
-        ideal_empty.simulate(np.full((10, 2), np.nan), np.zeros((10, 2)))
+        simulate(ideal_empty, np.full((10, 2), np.nan), np.zeros((10, 2)))
 
 
 def test_heave_pitch_inverts_a_rigid_motion_and_the_derived_sensors_use_it():
@@ -93,7 +94,7 @@ def test_heave_pitch_inverts_a_rigid_motion_and_the_derived_sensors_use_it():
     rear = heave + geometry.sensor_rear_x_m * pitch
     np.testing.assert_allclose(heave_pitch(front, rear, geometry), (heave, pitch), rtol=1e-12)
     rng = np.random.default_rng(0)
-    y = plant.simulate(rng.standard_normal((500, 2)), 0.3 * rng.standard_normal((500, 2)))
+    y = simulate(plant, rng.standard_normal((500, 2)), 0.3 * rng.standard_normal((500, 2)))
     idx = [plant.sensor_index(s) for s in ("seat_pan_front", "seat_pan_rear", "seat_pan_heave",
                                            "seat_pan_pitch")]
     h, p = heave_pitch(y[:, idx[0]], y[:, idx[1]], geometry)
@@ -105,8 +106,8 @@ def test_equal_commands_heave_opposite_commands_pitch_on_the_symmetric_pan(ideal
     plant = ideal_empty
     ih, ip = plant.sensor_index("seat_pan_heave"), plant.sensor_index("seat_pan_pitch")
     u = 20.0 * np.sin(2 * np.pi * 6.0 * T)
-    equal = _tone(plant.simulate(np.zeros((N, 2)), np.column_stack([u, u])), 6.0)
-    opposite = _tone(plant.simulate(np.zeros((N, 2)), np.column_stack([u, -u])), 6.0)
+    equal = _tone(simulate(plant, np.zeros((N, 2)), np.column_stack([u, u])), 6.0)
+    opposite = _tone(simulate(plant, np.zeros((N, 2)), np.column_stack([u, -u])), 6.0)
     assert abs(equal[ih]) > 0.3      # m/s^2 for 40 N of total force
     assert abs(equal[ip]) < 1e-9 * abs(equal[ih])
     assert abs(opposite[ip]) > 5.0   # rad/s^2 for 20 N at +-0.15 m
@@ -117,12 +118,12 @@ def _paths_at(plant, f_hz: float, base_columns: np.ndarray, level: float):
     """(d, G): the heave/pitch tone of the base motion alone and the 2x2 response per complex
     command amplitude (columns: front, rear), measured at ``level`` N."""
     idx = [plant.sensor_index("seat_pan_heave"), plant.sensor_index("seat_pan_pitch")]
-    d = _tone(plant.simulate(base_columns, np.zeros((N, 2))), f_hz)[idx]
+    d = _tone(simulate(plant, base_columns, np.zeros((N, 2))), f_hz)[idx]
     g = np.zeros((2, 2), complex)
     for j in range(2):
         u = np.zeros((N, 2))
         u[:, j] = _cos(level, f_hz)
-        g[:, j] = _tone(plant.simulate(np.zeros((N, 2)), u), f_hz)[idx] / level
+        g[:, j] = _tone(simulate(plant, np.zeros((N, 2)), u), f_hz)[idx] / level
     return d, g, idx
 
 
@@ -135,11 +136,11 @@ def test_base_pitch_needs_both_commands_to_be_cancelled(ideal_model):
     base = np.column_stack([_cos(0.05, f), _cos(0.05j, f)])
     d, g, idx = _paths_at(plant, f, base, 1.0)
     c = np.linalg.solve(g, -d)
-    r = _tone(plant.simulate(base, np.column_stack([_cos(c[0], f), _cos(c[1], f)])), f)[idx]
+    r = _tone(simulate(plant, base, np.column_stack([_cos(c[0], f), _cos(c[1], f)])), f)[idx]
     reduction_db = 20 * np.log10(np.abs(r) / np.abs(d))
     assert np.all(reduction_db < -25.0), reduction_db
     ganged = -d[0] / g[0].sum()
-    rg = _tone(plant.simulate(base, np.column_stack([_cos(ganged, f)] * 2)), f)[idx]
+    rg = _tone(simulate(plant, base, np.column_stack([_cos(ganged, f)] * 2)), f)[idx]
     assert abs(rg[0]) < 0.05 * abs(d[0])              # the heave goes
     assert abs(rg[1]) > 0.9 * abs(d[1])               # the pitch stays (within 1 dB)
 
@@ -191,7 +192,7 @@ def _lockin_iteration(plant, base, freqs, gains, update, iterations):
         u = np.zeros((n, 2))
         for f, c in zip(freqs, cs, strict=True):
             u += np.column_stack([_cos(c[0], f)[:n], _cos(c[1], f)[:n]])
-        y = plant.simulate(base, u)
+        y = simulate(plant, base, u)
         return [_tone(y, f)[idx] for f in freqs]
 
     cs = [np.zeros(2, complex) for _ in freqs]
@@ -219,7 +220,7 @@ def test_scenario_pitch_stays_with_both_actuators_alike_and_goes_with_two():
         for j in range(2):
             u = np.zeros((N, 2))
             u[:, j] = _cos(0.2, f)
-            g[:, j] = _tone(plant.simulate(np.zeros((N, 2)), u), f)[idx] / 0.2
+            g[:, j] = _tone(simulate(plant, np.zeros((N, 2)), u), f)[idx] / 0.2
         gains.append(g)
     d, alike = _lockin_iteration(plant, base, freqs, gains,
                                  lambda g, r: np.full(2, 0.3 * r[0] / g[0].sum()), 20)

@@ -42,8 +42,8 @@ def test_an_edited_kernel_is_compiled_afresh(tmp_path):
                         ignore=shutil.ignore_patterns("__pycache__"))
     cache = tmp_path / "cache"
     code = ("import numpy as np\n"
-            "from design.plants import build_plant\n"
-            "y = build_plant('thesis-sim').simulate(np.ones(200), np.zeros(200))\n"
+            "from design.plants import build_plant, simulate\n"
+            "y = simulate(build_plant('thesis-sim'), np.ones(200), np.zeros(200))\n"
             "print(repr(float(y[-1, 0])))")
     before = float(_python(code, cache, source))
     kernel = source / "design" / "plants" / "thesis_sim.py"

@@ -10,6 +10,7 @@ from mimo_fir_plant import FS, mimo_fir_plant, tone_amplitude, two_by_two
 
 from activeseat.cli import main
 from design.closed_loop_multichannel import run_closed_loop_multichannel
+from design.plants.simulation import simulate
 from design.runtime import Runtime
 from sysid.timeseries import write_recording
 
@@ -18,7 +19,7 @@ TONES = (6.0, 12.0)
 
 def _recording(path, plant, rng, n=8000):
     u = rng.standard_normal((n, 2))
-    y = plant.simulate(np.zeros((n, 2)), u, seed=1)
+    y = simulate(plant, np.zeros((n, 2)), u, seed=1)
     write_recording(path, FS, {"u_front": u[:, 0], "u_rear": u[:, 1], "front": y[:, 0],
                                "rear": y[:, 1]},
                     {"u_front": "N", "u_rear": "N", "front": "m/s^2", "rear": "m/s^2"},
@@ -41,7 +42,7 @@ def test_identify_design_run_a_two_by_two_controller_from_files(tmp_path, capsys
     t = np.arange(int(4 * FS)) / FS
     base = np.column_stack([sum(np.sin(2 * np.pi * f * t) for f in TONES),
                             sum(0.8 * np.cos(2 * np.pi * f * t) for f in TONES)])
-    off = plant.simulate(base, np.zeros((t.size, 2)), seed=2)
+    off = simulate(plant, base, np.zeros((t.size, 2)), seed=2)
     on, _ = run_closed_loop_multichannel(runtime.controller, plant, plant.new_state(2), base,
                                          np.full(t.size, np.nan), np.zeros((t.size, 0)),
                                          [0, 1], 0)

@@ -22,6 +22,7 @@ from mimo_fir_plant import (
 from design.closed_loop_multichannel import ganged_secondary, run_closed_loop_multichannel
 from design.controllers import design_controller, lqg_mc_model, mimo_rules
 from design.export import load_controller
+from design.plants.simulation import simulate
 from seatbase.errors import InputError
 from sysid.mimo import MimoPath
 from sysid.paths import PathModel
@@ -184,22 +185,23 @@ def test_bad_lqg_mc_files_are_refused_in_one_line(seat, tmp_path):
 def test_lqg_mc_on_the_validated_bounce_pitch_twin():
     """rig-bounce-pitch on the validated rig-twin-pitch (S and P identified at the pan's front
     and rear sensors): lqg-mc reduces heave and pitch at 6 and 12 Hz, the ganged lqg only heave."""
-    from design.benchmark.harness import _initial_plant, scenario_plant
+    from design.benchmark import make_case
     from design.benchmark.identification import identify_multichannel_paths
     from design.plants.shaker_table import actual_base_multichannel
     from design.scenarios import base_signal_multichannel, get_scenario
 
     scenario = get_scenario("rig-bounce-pitch")
-    plant = scenario_plant(scenario)
+    case = make_case(scenario, 0)
+    plant = case.plant
     assert plant.description["realism"] == "validated"
     fs = plant.fs_hz
-    s_taps, _ = identify_multichannel_paths(_initial_plant(scenario), scenario.error_sensors,
+    s_taps, _ = identify_multichannel_paths(case.initial_plant, scenario.error_sensors,
                                             scenario.secondary_taps, 0)
     tones = tuple(scenario.segments[0].frequencies_hz)
     base = actual_base_multichannel(plant, base_signal_multichannel(scenario, 0, fs), 0)
     n = base.shape[0]
     window = slice(n - round(scenario.evaluate_s * fs), n)
-    off = plant.simulate(base, np.zeros((n, 2)), seed=0)
+    off = simulate(plant, base, np.zeros((n, 2)), seed=0)
     limit = float(plant.command_limit)
     path = MimoPath(fs, plant.command_names, tuple(scenario.error_sensors), s_taps)
     multi = design_controller("lqg-mc", path,

@@ -7,6 +7,7 @@ import scipy.signal
 from design import plants
 from design.noise import gaussian_pair
 from design.plants import calibration, rig_twin_kernel, thesis_sim
+from design.plants.simulation import simulate, write_simulated_recording
 from fitting.models import thesis_parameters
 from seatbase.errors import InputError
 
@@ -15,7 +16,7 @@ def _tone_gain(plant, f, which, n=4000):
     t = np.arange(n) / plant.fs_hz
     x = np.sin(2 * np.pi * f * t)
     base, cmd = (x, np.zeros(n)) if which == "primary" else (np.zeros(n), x)
-    y = plant.simulate(base, cmd)[n // 2:, 0]
+    y = simulate(plant, base, cmd)[n // 2:, 0]
     tt = t[n // 2:]
     basis = np.column_stack([np.sin(2 * np.pi * f * tt), np.cos(2 * np.pi * f * tt)])
     c = np.linalg.lstsq(basis, y, rcond=None)[0]
@@ -45,7 +46,7 @@ def test_rig_twin_mass_change_and_bad_inputs():
                             measurement_noise=False)
     n = 3000
     t = np.arange(n) / 1000.0
-    y = plant.simulate(np.sin(2 * np.pi * 6 * t), np.zeros(n))
+    y = simulate(plant, np.sin(2 * np.pi * 6 * t), np.zeros(n))
     assert np.all(np.isfinite(y)) and y.shape == (n, 4)
     with pytest.raises(InputError):
         plants.rig_twin.rig_twin(occupant_parameters=params, occupant_mass_kg=30.0)
@@ -66,7 +67,7 @@ def test_write_recording(tmp_path):
     from sysid.timeseries import read_recording
 
     plant = thesis_sim.thesis_sim()
-    path = plant.write_recording(tmp_path / "rec.csv", np.ones(100), np.zeros(100))
+    path = write_simulated_recording(plant, tmp_path / "rec.csv", np.ones(100), np.zeros(100))
     rec = read_recording(path)
     assert set(rec.channels) == {"base_accel", "command", "error"}
 
@@ -80,6 +81,6 @@ def test_rig_twin_noise_is_seeded_gaussian():
     assert abs(np.corrcoef(draws[:-1], draws[1:])[0, 1]) < 0.03
     n = 500
     base = np.zeros(n)
-    a, b = plant.simulate(base, base, seed=1), plant.simulate(base, base, seed=1)
+    a, b = simulate(plant, base, base, seed=1), simulate(plant, base, base, seed=1)
     np.testing.assert_array_equal(a, b)
-    assert not np.array_equal(a, plant.simulate(base, base, seed=2))
+    assert not np.array_equal(a, simulate(plant, base, base, seed=2))

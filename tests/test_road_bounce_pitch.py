@@ -8,9 +8,8 @@ import pytest
 import scipy.signal
 
 from design import road
-from design.benchmark import controllers_for, simulate_run
+from design.benchmark import controllers_for, design_for, simulate_run
 from design.benchmark.harness import scenario_plant
-from design.benchmark.multichannel import design_multichannel
 from design.plants.plant_dispatch import open_loop_multichannel
 from design.plants.shaker_table import actual_base_multichannel
 from design.scenarios import base_signal, base_signal_multichannel, get_scenario, parse_scenario
@@ -98,9 +97,9 @@ def test_multichannel_designs_reduce_pitch_where_the_ganged_ones_hardly_do():
     assert controllers_for(short) == ("fxlms-broadband-mc", "lqg-mc", "fxlms-broadband", "lqg")
     records = {name: simulate_run(short, name, seed=0).record for name in controllers_for(short)}
     base_rms = float(np.std(base_signal(short, 0).base_m_s2))
-    assert design_multichannel(short, "lqg-mc", 0, base_rms).config["coefficients"][
+    assert design_for(short, "lqg-mc", 0, base_rms).config["coefficients"][
         "disturbance_model"] == "broadband"
-    ganged_lqg = design_multichannel(short, "lqg", 0, base_rms, {"frequencies_hz": None})
+    ganged_lqg = design_for(short, "lqg", 0, base_rms, {"frequencies_hz": None})
     records["lqg broadband"] = simulate_run(short, "lqg", seed=0, controller=ganged_lqg).record
     gains = {name: r["comfort_gain_db"] for name, r in records.items()}
     power = {name: r["electrical_power_mean_w"] for name, r in records.items()}

@@ -8,6 +8,7 @@ import pytest
 from cli_checks import expect_bad
 
 from activeseat.cli import main
+from design.plants.simulation import simulate, write_simulated_recording
 from seatbase.errors import InputError
 from sysid.mimo import identify_mimo_fir, load_mimo_path, mimo_filter
 from sysid.paths import load_path
@@ -152,9 +153,9 @@ def test_multichannel_paths_of_the_pitch_plant_predict_a_fresh_record():
     rng = np.random.default_rng(99)
     idx = [plant.sensor_index(e) for e in errors]
     u = plant.identification_command_rms * rng.standard_normal((5000, 2))
-    y = plant.simulate(np.zeros((5000, 2)), u, seed=9)[:, idx]
+    y = simulate(plant, np.zeros((5000, 2)), u, seed=9)[:, idx]
     b = np.array([1.0, 1.0]) * rng.standard_normal((5000, 2))
-    yp = plant.simulate(b, np.zeros((5000, 2)), seed=9)[:, idx]
+    yp = simulate(plant, b, np.zeros((5000, 2)), seed=9)[:, idx]
     for i in range(2):
         assert fit_percent(y[:, i], mimo_filter(s_taps, u)[:, i]) > 95.0     # measured 99.4
         assert fit_percent(yp[:, i], mimo_filter(p_taps, b)[:, i]) > 75.0   # measured 82
@@ -166,7 +167,7 @@ def test_cli_identifies_the_pitch_plant_from_its_own_recording(tmp_path, capsys)
     plant = build_plant("rig-twin-pitch", realism="ideal")
     rng = np.random.default_rng(6)
     u = plant.identification_command_rms * rng.standard_normal((8000, 2))
-    path = plant.write_recording(tmp_path / "rec.csv", np.zeros((8000, 2)), u, seed=1)
+    path = write_simulated_recording(plant, tmp_path / "rec.csv", np.zeros((8000, 2)), u, seed=1)
     out = tmp_path / "S.json"
     assert main(["identify", "--data", str(path), "--input", "command_front,command_rear",
                  "--output", "seat_pan_front,seat_pan_rear", "--method", "fir", "--taps",

@@ -11,6 +11,7 @@ import scipy.signal
 from activeseat.cli import main
 from design import benchmark
 from design.export import load_controller
+from design.plants.simulation import write_simulated_recording
 from sysid.paths import PathModel, save_path
 from sysid.timeseries import write_recording
 
@@ -49,8 +50,8 @@ def seat(tmp_path_factory):
     rng = np.random.default_rng(11)
     n = round(30 * FS)
     u, b = rng.standard_normal(n), rng.standard_normal(n)
-    truth.write_recording(folder / "s_rec.csv", np.zeros(n), u, seed=1)
-    truth.write_recording(folder / "p_rec.csv", b, np.zeros(n), seed=2)
+    write_simulated_recording(truth, folder / "s_rec.csv", np.zeros(n), u, seed=1)
+    write_simulated_recording(truth, folder / "p_rec.csv", b, np.zeros(n), seed=2)
     # a recorded base: a wandering 6 Hz tone over band-limited random motion (m/s^2)
     t = np.arange(round(50 * FS)) / FS
     phase = np.cumsum(3.0 * rng.standard_normal(t.size)) / np.sqrt(FS)

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 
 from design import metrics
-from design.benchmark import with_realism
-from design.benchmark.harness import reference_signal, scenario_plant, table_base
+from design.benchmark import benchmark_case, with_realism
+from design.benchmark.benchmark_case import make_case, reference_signal
 from design.controllers import design_controller, rules
 from design.controllers.online import OnlineOptions, with_identification_noise
 from design.plants import build_plant
 from design.plants.rig_twin_kernel import RP_GAIN, RP_REAL
 from design.plants.shaker_table import actual_base
+from design.plants.simulation import simulate
 from design.plants.twin_validation import _row, format_validation
 from design.scenarios import base_signal, get_scenario
 from seatbase.errors import InputError
@@ -45,12 +46,12 @@ def test_validated_twin_is_seeded_and_imperfect():
     twin = build_plant("rig-twin", measurement_noise=False)
     n = 4000
     base = np.sin(2 * np.pi * 6.0 * np.arange(n) / FS)
-    y0 = twin.simulate(base, np.zeros(n), seed=3)
-    assert np.array_equal(y0, twin.simulate(base, np.zeros(n), seed=3))
-    assert not np.array_equal(y0, twin.simulate(base, np.zeros(n), seed=4))  # drive noise
+    y0 = simulate(twin, base, np.zeros(n), seed=3)
+    assert np.array_equal(y0, simulate(twin, base, np.zeros(n), seed=3))
+    assert not np.array_equal(y0, simulate(twin, base, np.zeros(n), seed=4))  # drive noise
     ideal = build_plant("rig-twin", realism="ideal", measurement_noise=False)
-    y_i = ideal.simulate(base, np.zeros(n), seed=3)
-    assert np.array_equal(y_i, ideal.simulate(base, np.zeros(n), seed=4))   # no noise at all
+    y_i = simulate(ideal, base, np.zeros(n), seed=3)
+    assert np.array_equal(y_i, simulate(ideal, base, np.zeros(n), seed=4))   # no noise at all
 
 
 def test_table_motion_is_seeded_and_only_on_the_validated_twin():
@@ -68,8 +69,9 @@ def test_table_motion_is_seeded_and_only_on_the_validated_twin():
 
 def test_reference_accelerometer_reads_the_table():
     sc = get_scenario("rig-single-6hz-sp1")
-    twin = scenario_plant(sc)
-    base = table_base(twin, sc, 0)
+    case = make_case(sc, 0)
+    twin = case.plant
+    base = benchmark_case.table_base(case)
     ref = reference_signal(twin, base, 0)
     demand = base_signal(sc, 0, FS).base_m_s2
     assert np.std(ref - base) == pytest.approx(twin.sensor_noise_rms, rel=0.05)
@@ -80,8 +82,8 @@ def test_dac_range_clips_the_command():
     twin = build_plant("rig-twin", measurement_noise=False)
     n = 500
     zeros = np.zeros(n)
-    a = twin.simulate(zeros, np.full(n, 10.0), seed=1)
-    b = twin.simulate(zeros, np.full(n, 25.0), seed=1)
+    a = simulate(twin, zeros, np.full(n, 10.0), seed=1)
+    b = simulate(twin, zeros, np.full(n, 25.0), seed=1)
     assert np.array_equal(a, b)
 
 

@@ -1,7 +1,9 @@
-"""The controller benchmark: harness (:mod:`.harness`), off-line identification
-(:mod:`.identification`), the run record (:mod:`.record`), the terminal table (:mod:`.table`)
-and the plots (:mod:`.plots`, imported on demand: it loads matplotlib)."""
+"""The controller benchmark: the resolved case (:mod:`.benchmark_case`), the harness
+(:mod:`.harness`), off-line identification (:mod:`.identification`), the bound (:mod:`.bound`),
+the run record (:mod:`.record`), the terminal table (:mod:`.terminal_table`) and the plots
+(:mod:`.run_plots`, imported on demand: it loads matplotlib)."""
 
+from design.benchmark.benchmark_case import BenchmarkCase, make_case
 from design.benchmark.harness import (
     RunData,
     check_controller,
@@ -20,6 +22,7 @@ from design.benchmark.harness import (
 )
 from design.benchmark.terminal_table import format_table
 
-__all__ = ["RunData", "check_controller", "controller_names", "controllers_for", "design_for",
-           "format_table", "resolve_scenario", "run", "run_suite", "scenario_paths",
-           "scenario_plant", "simulate_run", "suite_names", "uncontrolled", "with_realism"]
+__all__ = ["BenchmarkCase", "RunData", "check_controller", "controller_names", "controllers_for",
+           "design_for", "format_table", "make_case", "resolve_scenario", "run", "run_suite",
+           "scenario_paths", "scenario_plant", "simulate_run", "suite_names", "uncontrolled",
+           "with_realism"]

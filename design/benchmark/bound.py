@@ -45,6 +45,7 @@ import scipy.signal
 
 from design import metrics
 from design.benchmark.record import frequency_key
+from seatbase.kernel_cache import cached_kernel
 
 BOUND_TAPS = 256
 RIDGE = 1e-8
@@ -53,22 +54,68 @@ SETTLE_S = 1.0          # start of the training part after the segment's start (
 MIN_TRAIN_S = 2.0       # a shorter training part: fit in the window itself
 
 
+@cached_kernel()
+def _normal_equations_kernel(padded, d, lo, hi, taps):
+    """(G, c): G's upper triangle and c = R^T d (see :func:`_normal_equations`). Every sum runs
+    in sample order from zero (four lags at a time, each its own sum), and
+    G[j, k] = (G[j-1, k-1] + r[lo-j] r[lo-k]) - r[hi-j] r[hi-k]: the same floating-point
+    operations, in the same order, as numpy's (non-BLAS) product of the lagged view and its
+    vector form of the recursion, so the same numbers."""
+    gram = np.empty((taps, taps))
+    cross = np.empty(taps)
+    width = hi - lo
+    top = lo + taps
+    j = 0
+    while j + 4 <= taps:
+        g0 = g1 = g2 = g3 = 0.0
+        c0 = c1 = c2 = c3 = 0.0
+        for n in range(width):
+            y = padded[top + n]
+            e = d[lo + n]
+            x0 = padded[top - j + n]
+            x1 = padded[top - j - 1 + n]
+            x2 = padded[top - j - 2 + n]
+            x3 = padded[top - j - 3 + n]
+            g0 += x0 * y
+            g1 += x1 * y
+            g2 += x2 * y
+            g3 += x3 * y
+            c0 += x0 * e
+            c1 += x1 * e
+            c2 += x2 * e
+            c3 += x3 * e
+        gram[0, j], gram[0, j + 1], gram[0, j + 2], gram[0, j + 3] = g0, g1, g2, g3
+        cross[j], cross[j + 1], cross[j + 2], cross[j + 3] = c0, c1, c2, c3
+        j += 4
+    for jj in range(j, taps):
+        g = 0.0
+        c = 0.0
+        for n in range(width):
+            x = padded[top - jj + n]
+            g += x * padded[top + n]
+            c += x * d[lo + n]
+        gram[0, jj] = g
+        cross[jj] = c
+    for j in range(1, taps):
+        a_j = padded[top - j]
+        b_j = padded[hi + taps - j]
+        for k in range(j, taps):
+            gram[j, k] = (gram[j - 1, k - 1] + a_j * padded[top - k]) \
+                - b_j * padded[hi + taps - k]
+    return gram, cross
+
+
 def _normal_equations(r: np.ndarray, d: np.ndarray, lo: int, hi: int,
                       taps: int) -> tuple[np.ndarray, np.ndarray]:
     """(R^T R, R^T d) of the convolution matrix R[n, k] = r[n - k], n in [lo, hi), without
     forming R: the first row by dot products, then G[j, k] = G[j-1, k-1] + r[lo-j] r[lo-k]
-    - r[hi-j] r[hi-k] (r is zero before its start)."""
-    padded = np.concatenate([np.zeros(taps), r])
-    lagged = np.lib.stride_tricks.sliding_window_view(padded[lo + 1:hi + taps], hi - lo)[::-1]
-    gram = np.empty((taps, taps))
-    gram[0] = lagged @ padded[lo + taps:hi + taps]
-    k = np.arange(taps)
-    for j in range(1, taps):
-        gram[j, j:] = (gram[j - 1, j - 1:taps - 1]
-                       + padded[lo + taps - j] * padded[lo + taps - k[j:]]
-                       - padded[hi + taps - j] * padded[hi + taps - k[j:]])
+    - r[hi-j] r[hi-k] (r is zero before its start; compiled:
+    :func:`_normal_equations_kernel`)."""
+    padded = np.concatenate([np.zeros(taps), np.asarray(r, dtype=float)])
+    gram, cross = _normal_equations_kernel(padded, np.ascontiguousarray(d, dtype=float),
+                                           int(lo), int(hi), int(taps))
     upper = np.triu(gram)
-    return upper + np.triu(gram, 1).T, lagged @ d[lo:hi]
+    return upper + np.triu(gram, 1).T, cross
 
 
 def wiener_residual(d: np.ndarray, r: np.ndarray, train: tuple[int, int],

@@ -6,6 +6,7 @@ report in :mod:`design.plants.calibration`), ``rig-twin-pitch`` (the rig twin in
 pitch with the two actuators driven separately, multichannel: :mod:`design.plants.bounce_pitch`)
 and ``identified`` (a user's seat from its
 identified paths, :mod:`design.plants.identified`; :func:`resolve_plant` reads a PLANT.toml).
+Open-loop runs: :func:`simulate` (:mod:`design.plants.simulation`).
 A new plant is one module that builds a :class:`Plant` and calls :func:`register_plant` (see
 CONTRIBUTING.md).
 """
@@ -20,10 +21,12 @@ from design.plants.base import (
     build_plant,
     register_plant,
 )
+from design.plants.simulation import simulate, write_simulated_recording
 from seatbase.errors import InputError
 
 __all__ = ["COUNTER_NAMES", "PLANT_KINDS", "Occupant", "Plant", "PlantKind", "bounce_pitch",
-           "build_plant", "identified", "register_plant", "resolve_plant", "rig_twin", "thesis_sim"]
+           "build_plant", "identified", "register_plant", "resolve_plant", "rig_twin", "simulate",
+           "thesis_sim", "write_simulated_recording"]
 
 
 def resolve_plant(name_or_file: str) -> tuple[str, dict]:

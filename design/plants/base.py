@@ -21,7 +21,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -146,63 +145,6 @@ class Plant:
         """The counters of :data:`COUNTER_NAMES` read from a state (0 where not kept)."""
         return {name: float(pstate[self.counter_index[name]]) if name in self.counter_index
                 else 0.0 for name in COUNTER_NAMES}
-
-    def simulate(self, base_accel_m_s2, command, seed: int = 0) -> np.ndarray:
-        """Open-loop run -> (n, sensors) outputs.
-
-        Single-channel plant: (n,) base acceleration and (n,) command. Multichannel plant:
-        (n, len(base_names)) base and (n, len(command_names)) commands (a 1-D array is taken as
-        one channel only when the plant has one channel of that kind). Row k holds the sensors
-        sampled at k (row 0: the plant at rest, before any input).
-        """
-        from design.plants.plant_dispatch import open_loop, open_loop_multichannel
-
-        base = np.ascontiguousarray(base_accel_m_s2, dtype=float)
-        cmd = np.ascontiguousarray(command, dtype=float)
-        if not (np.all(np.isfinite(base)) and np.all(np.isfinite(cmd))):
-            raise InputError("simulate: base and command must be finite")
-        if self.multichannel:
-            base = _channels(base, self.base_names, "base")
-            cmd = _channels(cmd, self.command_names, "command")
-            if base.shape[0] != cmd.shape[0]:
-                raise InputError(f"simulate: base has {base.shape[0]} samples, command "
-                                 f"{cmd.shape[0]}")
-            return open_loop_multichannel(self, self.new_state(int(seed)), base, cmd)
-        if base.ndim != 1 or cmd.shape != base.shape:
-            raise InputError("simulate: base and command must be 1-D arrays of equal length")
-        return open_loop(self, self.new_state(int(seed)), base, cmd)
-
-    def write_recording(self, path, base_accel_m_s2, command, seed: int = 0) -> Path:
-        """Simulate and write a rig recording CSV (sysid format): base, command, sensors.
-
-        A multichannel plant writes one column per base and command channel (its names); the
-        units of its channels come from ``description["units"]`` where given.
-        """
-        from sysid.timeseries import write_recording
-
-        outputs = self.simulate(base_accel_m_s2, command, seed)
-        base = np.asarray(base_accel_m_s2, dtype=float).reshape(outputs.shape[0], -1)
-        cmd = np.asarray(command, dtype=float).reshape(outputs.shape[0], -1)
-        channels = {name: base[:, j] for j, name in enumerate(self.base_names)}
-        channels.update({name: cmd[:, j] for j, name in enumerate(self.command_names)})
-        units = {name: "m/s^2" for name in self.base_names}
-        if self.command_unit:
-            units.update({name: self.command_unit for name in self.command_names})
-        for k, name in enumerate(self.sensor_names):
-            channels[name] = outputs[:, k]
-            units[name] = "1" if self.command_unit == "1" else "m/s^2"
-        units.update(self.description.get("units", {}))
-        return write_recording(path, self.fs_hz, channels, units)
-
-
-def _channels(values: np.ndarray, names: tuple[str, ...], what: str) -> np.ndarray:
-    """``values`` as a C-contiguous (n, len(names)) array; a 1-D array only for one name."""
-    if values.ndim == 1 and len(names) == 1:
-        values = values[:, None]
-    if values.ndim != 2 or values.shape[1] != len(names):
-        raise InputError(f"simulate: {what} must be an (n, {len(names)}) array "
-                         f"({', '.join(names)}), got shape {values.shape}")
-    return np.ascontiguousarray(values)
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ import numpy as np
 
 from design.plants.base import Plant
 from design.plants.rig_twin import RIG_TWIN_TOML, load_rig_parameters, rig_twin
+from design.plants.simulation import simulate
 from seatbase.units import GRAVITY_M_S2
 
 
@@ -27,7 +28,7 @@ def stepped_sine_transmissibility(plant: Plant, frequencies_hz, amplitude_m_s2: 
     for f in frequencies_hz:
         drive = amplitude_m_s2 * np.sin(2 * np.pi * f * t)
         base, cmd = (np.zeros(n), drive) if force else (drive, np.zeros(n))
-        y = plant.simulate(base, cmd)[:, idx]
+        y = simulate(plant, base, cmd)[:, idx]
         basis = np.column_stack([np.sin(2 * np.pi * f * t[half]), np.cos(2 * np.pi * f * t[half])])
         coef = np.linalg.lstsq(basis, y[half], rcond=None)[0]
         out.append(math.hypot(coef[0], coef[1]) / amplitude_m_s2)

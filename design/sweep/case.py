@@ -24,8 +24,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from design.scenarios import base_signal
-
 #: Sweep inputs that are design options, and the option field of the controller kind they set.
 DESIGN_INPUTS = {"step_size": "step_size", "time_constant_s": "time_constant_s",
                  "effort_weight": "effort_weight"}
@@ -93,20 +91,23 @@ def case_scenario(case: dict):
 def run_case(case: dict) -> dict:
     """Run one resolved case (design plus closed loop) and return its flat row of metrics.
 
-    Returns every scalar of the benchmark record, nested ones as ``a.b.c`` (for example
+    The scenario is resolved once into a :class:`design.benchmark.BenchmarkCase`, which the
+    design and the run take (its identification, uncontrolled run and bound are cached by
+    content, so that cases of the same plant and scenario share them). Returns every scalar
+    of the benchmark record, nested ones as ``a.b.c`` (for example
     ``attenuation_db.seat_pan.6``, ``wk_rms_after.head``); raises on any failure.
     """
     from design import benchmark
+    from design.benchmark.benchmark_case import excitation
 
-    scenario = case_scenario(case)
     seed = int(case["seed"])
+    resolved = benchmark.make_case(case_scenario(case), seed)
     kind = case["controller"]
-    plant = benchmark.scenario_plant(scenario)
-    rms = float(np.std(base_signal(scenario, seed, plant.fs_hz).base_m_s2))
+    rms = float(np.std(excitation(resolved).base_m_s2))
     given = {DESIGN_INPUTS[k]: case[k] for k in design_inputs(kind) if k in case}
-    controller = benchmark.design_for(scenario, kind, seed, rms, overrides=given)
+    controller = benchmark.design_for(resolved, kind, seed, rms, overrides=given)
     drift = tuple(float(case.get(k, 0.0)) for k in DRIFT_INPUTS)
-    record = benchmark.simulate_run(scenario, kind, seed, controller=controller,
+    record = benchmark.simulate_run(resolved, kind, seed, controller=controller,
                                     secondary_error=drift if any(drift) else None).record
     return flatten_record(record)
 
