@@ -1,5 +1,5 @@
-"""The benchmark case: a scenario resolved once; cached runs equal uncached ones; the cached
-identification equals sysid's least squares; single- and multichannel cases on one path."""
+"""The benchmark case: a scenario resolved once; cached runs equal uncached ones; the compiled
+normal equations of the bound; single- and multichannel cases on one path."""
 
 import dataclasses
 
@@ -8,12 +8,10 @@ import pytest
 
 from design import benchmark
 from design.benchmark import benchmark_case as bc
-from design.benchmark import identification
 from design.benchmark.bound import _normal_equations
 from design.scenarios import get_scenario
 from design.sweep.case import run_case
 from seatbase.errors import InputError
-from sysid.fir import identify_fir
 
 SHORT = dataclasses.replace(get_scenario("rig-single-6hz-sp1"), duration_s=16.0,
                             switch_on_s=4.0, evaluate_s=6.0)
@@ -26,12 +24,11 @@ def _without_wall(record: dict) -> dict:
 @pytest.mark.parametrize("controller", ["fxlms", "lqg"])
 def test_a_cached_case_equals_an_uncached_one(controller):
     bc.clear_caches()
-    identification._PINV.clear()
     fresh = benchmark.run(SHORT, controller, 2)
     assert len(bc.PATHS._values) == 1 and len(bc.BOUNDS._values) == 1
     cached = benchmark.run(SHORT, controller, 2)
     assert _without_wall(cached) == _without_wall(fresh)
-    bc.clear_caches()                     # the regressors' pseudo-inverses are kept
+    bc.clear_caches()
     assert _without_wall(benchmark.run(SHORT, controller, 2)) == _without_wall(fresh)
 
 
@@ -50,19 +47,6 @@ def test_cases_of_other_tones_share_the_identification_not_the_bound():
     a, b = benchmark.make_case(SHORT, 0), benchmark.make_case(other, 0)
     assert a.paths_key == b.paths_key and a.key != b.key
     assert benchmark.make_case(SHORT, 1).paths_key != a.paths_key
-
-
-def test_the_cached_fir_fit_is_sysids_least_squares():
-    rng = np.random.default_rng(5)
-    u = rng.standard_normal(4000)
-    y = np.column_stack([np.convolve(u, h)[:u.size] + 0.01 * rng.standard_normal(u.size)
-                         for h in (rng.standard_normal(32), rng.standard_normal(32))])
-    fits = identification.fir_fit(u, y, 32)
-    for k in range(2):
-        reference = identify_fir(u, y[:, k], 32)
-        assert np.max(np.abs(fits[:, k] - reference)) <= 1e-12 * np.max(np.abs(reference))
-    with pytest.raises(InputError):
-        identification.fir_fit(u[:40], y[:40], 32)
 
 
 def test_the_compiled_normal_equations_are_the_convolution_matrix_ones():

@@ -44,8 +44,11 @@ class ContentCache:
         self._size = size
         self._values: dict[str, object] = {}
 
-    def get(self, key: str, compute):
-        """The value of ``key``, computed by ``compute()`` the first time."""
+    def get(self, key: str | None, compute):
+        """The value of ``key``, computed by ``compute()`` the first time; a None key (content
+        that is not plain JSON) is computed every time."""
+        if key is None:
+            return compute()
         if key not in self._values:
             if len(self._values) >= self._size:
                 self._values.pop(next(iter(self._values)))
@@ -79,13 +82,18 @@ def _file_stamp(path) -> list | None:
     return [stat.st_size, stat.st_mtime_ns]
 
 
-def _plant_key(name: str, options: dict) -> str | None:
-    """The content key of a plant's builder options; None for options that are not plain JSON
-    (an Occupant object): such a plant is built every time."""
+def content_key(*parts) -> str | None:
+    """Canonical JSON of ``parts``; None when they are not plain JSON (e.g. plant options
+    holding an Occupant object): what depends on them is computed every time."""
     try:
-        return json.dumps([name, options, _file_stamp(options.get("file"))], sort_keys=True)
+        return json.dumps(parts, sort_keys=True)
     except TypeError:
         return None
+
+
+def _plant_key(name: str, options: dict) -> str | None:
+    """The content key of a plant's builder options (and its file's stamp)."""
+    return content_key(name, options, _file_stamp(options.get("file")))
 
 
 def plant_of(name: str, options: dict) -> Plant:
@@ -135,17 +143,18 @@ class BenchmarkCase:
     seed : the run's seed (base signal, sensor noise, identification noise).
     plant : the scenario's plant with its options (mass change and drift included).
     initial_plant : the plant at switch-on, on which S and P are identified.
-    key : content key of (scenario, seed): base signals, uncontrolled run, bound.
+    key : content key of (scenario, seed): base signals, uncontrolled run, bound (None: not
+        plain JSON, nothing cached).
     paths_key : content key of the identification (initial plant, error sensors, FIR length,
-        seed).
+        seed; None: not cached).
     """
 
     scenario: Scenario
     seed: int
     plant: Plant
     initial_plant: Plant
-    key: str
-    paths_key: str
+    key: str | None
+    paths_key: str | None
 
     @property
     def multichannel(self) -> bool:
@@ -179,16 +188,18 @@ def make_case(scenario: str | Scenario, seed: int, plant: str | None = None) -> 
         for sensor in (*errors, scenario.error_sensor):
             built.sensor_index(sensor)
     options = initial_options(scenario)
-    key = json.dumps([dataclasses.asdict(scenario), seed], sort_keys=True, default=str)
-    paths_key = json.dumps([scenario.plant, options, _file_stamp(options.get("file")), errors,
-                            scenario.secondary_taps, seed], sort_keys=True, default=str)
+    recording = scenario.recorded_base[0] if scenario.recorded_base else None
+    key = content_key(dataclasses.asdict(scenario), _file_stamp(recording),
+                      _file_stamp(options.get("file")), seed)
+    paths_key = content_key(scenario.plant, options, _file_stamp(options.get("file")), errors,
+                            scenario.secondary_taps, seed)
     return BenchmarkCase(scenario, seed, built, plant_of(scenario.plant, options), key,
                          paths_key)
 
 
 def excitation(case: BenchmarkCase):
     """The scenario's base demand (:func:`design.scenarios.base_signal`), cached."""
-    return SIGNALS.get("exc" + case.key,
+    return SIGNALS.get(case.key and "exc" + case.key,
                        lambda: base_signal(case.scenario, case.seed, case.fs_hz))
 
 
@@ -205,7 +216,7 @@ def table_base(case: BenchmarkCase) -> np.ndarray:
             base = actual_base(case.plant, excitation(case).base_m_s2, case.seed)
         return np.array(base, dtype=float)
 
-    return SIGNALS.get("base" + case.key, compute)
+    return SIGNALS.get(case.key and "base" + case.key, compute)
 
 
 def reference_signal(plant: Plant, base_m_s2: np.ndarray, seed: int) -> np.ndarray:

@@ -8,18 +8,9 @@ plant's own (``Plant.identification_command_rms``, ``Plant.identification_base_r
 A multichannel plant (:func:`identify_multichannel_paths`): uncorrelated white noises on all its
 commands at once give the MIMO S, uncorrelated white base motion in all its base channels at
 once the MIMO P (``sysid.mimo.identify_mimo_fir``), at its error sensors.
-
-The excitations depend only on the seed, the plant's excitation levels and its table (not on
-the seat or its occupant), so many cases of a sweep share them: the least-squares FIR fit of
-a single-channel plant (:func:`fir_fit`) keeps the pseudo-inverse of each excitation's
-regressor (``sysid.fir.regressor``) by content, and fits every sensor's output with one
-product. It is the minimum-norm least-squares solution that ``sysid.fir.identify_fir`` (LAPACK
-``gelsd``) gives, equal to it within rounding (relative 1e-14 on white-noise regressors).
 """
 
 from __future__ import annotations
-
-import hashlib
 
 import numpy as np
 
@@ -27,34 +18,11 @@ from design.plants import Plant
 from design.plants.shaker_table import actual_base, actual_base_multichannel
 from design.plants.simulation import simulate
 from seatbase.errors import InputError
-from sysid.fir import fit_percent, regressor
+from sysid.fir import fit_percent, identify_fir
 from sysid.mimo import identify_mimo_fir
 from sysid.paths import PathModel
-from sysid.timeseries import check_record
 
 IDENT_DURATION_S = 20.0
-PSEUDO_INVERSES = 4     # regressors' pseudo-inverses kept (each taps x n floats: 20 MB at 128)
-_PINV: dict[tuple[str, int], np.ndarray] = {}
-
-
-def _pseudo_inverse(u: np.ndarray, taps: int) -> np.ndarray:
-    """pinv of the FIR regressor of ``u`` (taps x (n - taps + 1)), kept by content."""
-    key = (hashlib.sha256(u.tobytes()).hexdigest(), taps)
-    if key not in _PINV:
-        if len(_PINV) >= PSEUDO_INVERSES:
-            _PINV.pop(next(iter(_PINV)))
-        _PINV[key] = np.linalg.pinv(regressor(u, taps))
-    return _PINV[key]
-
-
-def fir_fit(u: np.ndarray, outputs: np.ndarray, taps: int) -> np.ndarray:
-    """Least-squares FIR taps (taps, k) from input ``u`` (n,) to each column of ``outputs``
-    (n, k), fitted on the samples n >= taps - 1 (as ``sysid.fir.identify_fir``); InputError
-    for records that are too short or not finite."""
-    outputs = np.asarray(outputs, dtype=float).reshape(np.size(u), -1)
-    for k in range(outputs.shape[1]):
-        u, _ = check_record(u, outputs[:, k], taps)
-    return _pseudo_inverse(u, taps) @ outputs[taps - 1:]
 
 
 def identify_paths(plant: Plant, error_sensor: str, taps: int, seed: int):
@@ -73,14 +41,13 @@ def identify_paths(plant: Plant, error_sensor: str, taps: int, seed: int):
     at_rest = actual_base(plant, np.zeros(n), int(seed) + 1)  # the table's floor, if any
     outputs = simulate(plant, at_rest, u, seed=int(seed) + 1)
     y = outputs[:, idx]
-    fits = fir_fit(u, outputs, taps)
-    by_sensor = {name: np.ascontiguousarray(fits[:, k])
+    s_taps = identify_fir(u, y, taps)
+    by_sensor = {name: (s_taps if k == idx else identify_fir(u, outputs[:, k], taps))
                  for k, name in enumerate(plant.sensor_names)}
-    s_taps = by_sensor[error_sensor]
     b = actual_base(plant, plant.identification_base_rms * rng.standard_normal(n),
                     int(seed) + 2)  # what the reference accelerometer on the table measures
     yp = simulate(plant, b, np.zeros(n), seed=int(seed) + 2)[:, idx]
-    p_taps = fir_fit(b, yp, taps)[:, 0]
+    p_taps = identify_fir(b, yp, taps)
 
     def fir_out(x, h):
         return np.convolve(x, h)[: x.size]

@@ -33,6 +33,14 @@ NOT_METRICS = ("scenario", "controller", "seed", "segments", "command_unit", "wa
                "comfort_weighting", "power_model")
 
 
+def scenario_inputs(case: dict) -> tuple:
+    """The inputs of a resolved case that make its benchmark case (plant, scenario, occupant,
+    tone, seed): every input but the controller, its design options and the secondary-path
+    drift. Cases with the same ones share the identification, uncontrolled run and bound."""
+    skip = ("controller", *DESIGN_INPUTS, *DRIFT_INPUTS)
+    return tuple(sorted((k, v) for k, v in case.items() if k not in skip))
+
+
 def design_inputs(controller: str) -> tuple[str, ...]:
     """The sweep's design inputs that ``controller``'s options take (from the registry)."""
     from design.controllers import controller_kind

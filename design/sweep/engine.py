@@ -7,12 +7,16 @@ client's package version, and returns its result as JSON text, so nothing is pic
 another version could misread; a worker whose installed version differs refuses the task, and
 the client refuses to start on a cluster with such a worker.
 
-The client writes each row as its task finishes (:mod:`design.sweep.results`): one file per case
-key, so a task that Dask reruns after its worker died cannot give a second row. At most
-``window`` tasks are in flight (several per worker thread), so that a sweep of millions of
-cases does not flood the scheduler, and a worker that dies takes few tasks with it. A case that
-raises is a row with its ``error``; so is one whose workers died ``allowed-failures`` times
-(``KilledWorker``).
+A task runs a few cases that share their benchmark case (the same plant, scenario, occupant,
+tone and seed: :func:`design.sweep.case.scenario_inputs`; at most ``GROUP_SIZE``), one after
+the other in one worker, so that they share its identification, uncontrolled run and bound
+(cached by content in the worker's process) wherever the scheduler puts the task; each case
+keeps its own row, error and wall time. The client writes the rows as their task finishes
+(:mod:`design.sweep.results`): one file per case key, so a task that Dask reruns after its
+worker died cannot give a second row. At most ``window`` tasks are in flight (several per
+worker thread), so that a sweep of millions of cases does not flood the scheduler, and a
+worker that dies takes few tasks with it. A case that raises is a row with its ``error``; so
+is every case of a task whose workers died ``allowed-failures`` times (``KilledWorker``).
 
 The sweep folder holds ``sweep.json`` (what ran: fingerprint of the case set, the package
 version, the checked sweep), ``SWEEP.toml`` (the user's file as given) and ``results/``. A folder
@@ -31,7 +35,7 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
-from design.sweep.case import run_case
+from design.sweep.case import run_case, scenario_inputs
 from design.sweep.plan import Case, Plan, make_plan
 from design.sweep.results import ResultsWriter, existing_keys
 from design.sweep.spec import Sweep
@@ -43,6 +47,7 @@ FORMAT = "activeseat-sweep"
 CONNECT_TIMEOUT_S = 10.0
 WORKER_WAIT_S = 60.0
 POLL_S = 1.0
+GROUP_SIZE = 8          # cases of one benchmark case run by one task, at most
 
 
 class VersionMismatch(RuntimeError):
@@ -74,6 +79,22 @@ def execute_case(payload: str, client_version: str) -> str:
         metrics, error = {}, one_line(exc)
     return json.dumps({"metrics": metrics, "error": error,
                        "wall_s": time.perf_counter() - t0, "version": version})
+
+
+def execute_cases(payloads: list[str], client_version: str) -> list[str]:
+    """The task: :func:`execute_case` for each case (canonical JSON), in order, in this
+    worker (the cases share its caches)."""
+    return [execute_case(payload, client_version) for payload in payloads]
+
+
+def group_cases(cases: list[Case], size: int = GROUP_SIZE) -> list[tuple[Case, ...]]:
+    """The cases in tasks: those of the same :func:`design.sweep.case.scenario_inputs`
+    together, in their order of first appearance, at most ``size`` a task."""
+    groups: dict[str, list[Case]] = {}
+    for case in cases:
+        inputs = json.dumps(scenario_inputs(json.loads(case.payload)))
+        groups.setdefault(inputs, []).append(case)
+    return [tuple(g[i:i + size]) for g in groups.values() for i in range(0, len(g), size)]
 
 
 def one_line(exc: BaseException) -> str:
@@ -226,8 +247,8 @@ def run_sweep(sweep: Sweep, out: str | Path, options: EngineOptions = EngineOpti
                 "fingerprint": plan.fingerprint, "version": version, "cases": len(plan.cases),
                 "factor_columns": list(sweep.factor_columns), "sweep": sweep.describe()})
         writer = ResultsWriter(out, factor_types(sweep, plan))
-        in_flight: dict[str, tuple[Case, object]] = {}
-        queue = iter(todo)
+        in_flight: dict[str, tuple[tuple[Case, ...], object]] = {}
+        queue = iter(group_cases(todo))
         completed = as_completed(loop=client.loop)
         ran = failed = 0
         task_s = 0.0
@@ -236,12 +257,12 @@ def run_sweep(sweep: Sweep, out: str | Path, options: EngineOptions = EngineOpti
 
         def submit(limit: int) -> None:
             while len(in_flight) < limit:
-                case = next(queue, None)
-                if case is None:
+                group = next(queue, None)
+                if group is None:
                     return
-                future = client.submit(execute_case, case.payload, version,
-                                       key=f"case-{case.key}", pure=False)
-                in_flight[future.key] = (case, future)
+                future = client.submit(execute_cases, [c.payload for c in group], version,
+                                       key=f"cases-{group[0].key}", pure=False)
+                in_flight[future.key] = (group, future)
                 completed.add(future)
 
         t0 = time.perf_counter()
@@ -249,13 +270,13 @@ def run_sweep(sweep: Sweep, out: str | Path, options: EngineOptions = EngineOpti
         try:
             submit(max(1, options.window * threads))
             for future in completed:
-                case, _ = in_flight.pop(future.key)
-                result = _result(future)
-                writer.write(_row(case, result))
-                ran += 1
-                failed += bool(result["error"])
-                task_s += result["wall_s"] if math.isfinite(result["wall_s"]) else 0.0
-                bar.update(1)
+                group, _ = in_flight.pop(future.key)
+                for case, result in zip(group, _results(future, len(group)), strict=True):
+                    writer.write(_row(case, result))
+                    ran += 1
+                    failed += bool(result["error"])
+                    task_s += result["wall_s"] if math.isfinite(result["wall_s"]) else 0.0
+                    bar.update(1)
                 if time.perf_counter() - last_poll > POLL_S:
                     last_poll = time.perf_counter()
                     threads = sum(client.nthreads().values()) or threads
@@ -276,18 +297,18 @@ def run_sweep(sweep: Sweep, out: str | Path, options: EngineOptions = EngineOpti
                         task_s, threads)
 
 
-def _result(future) -> dict:
-    """The decoded result of a finished task; a task that did not return (its workers died,
-    or an error outside the case) becomes an error result. A version mismatch stops the
-    sweep."""
+def _results(future, n: int) -> list[dict]:
+    """The decoded results of a finished task (one per case); a task that did not return (its
+    workers died, or an error outside the cases) gives an error result for each of its cases.
+    A version mismatch stops the sweep."""
     from distributed import KilledWorker
 
     if future.status == "finished":
-        return json.loads(future.result())
+        return [json.loads(text) for text in future.result()]
     exc = future.exception()
     if isinstance(exc, VersionMismatch):
         raise InputError(f"a worker refused a case: {exc}")
     cause = ("its workers died (KilledWorker, e.g. out of memory)"
              if isinstance(exc, KilledWorker) else one_line(exc))
-    return {"metrics": {}, "error": f"the task did not return: {cause}",
-            "wall_s": math.nan, "version": installed_version()}
+    return [{"metrics": {}, "error": f"the task did not return: {cause}",
+             "wall_s": math.nan, "version": installed_version()} for _ in range(n)]
