@@ -11,12 +11,13 @@ A task runs a few cases that share their benchmark case (the same plant, scenari
 tone and seed: :func:`design.sweep.case.scenario_inputs`; at most ``GROUP_SIZE``), one after
 the other in one worker, so that they share its identification, uncontrolled run and bound
 (cached by content in the worker's process) wherever the scheduler puts the task; each case
-keeps its own row, error and wall time. The client writes the rows as their task finishes
-(:mod:`design.sweep.results`): one file per case key, so a task that Dask reruns after its
-worker died cannot give a second row. At most ``window`` tasks are in flight (several per
-worker thread), so that a sweep of millions of cases does not flood the scheduler, and a
-worker that dies takes few tasks with it. A case that raises is a row with its ``error``; so
-is every case of a task whose workers died ``allowed-failures`` times (``KilledWorker``).
+keeps its own row, error and wall time; a task's key is ``case-`` and its first case's key.
+The client writes the rows as their task finishes (:mod:`design.sweep.results`): one file per
+case key, so a task that Dask reruns after its worker died cannot give a second row. At most
+``window`` tasks are in flight (several per worker thread), so that a sweep of millions of
+cases does not flood the scheduler, and a worker that dies takes few tasks with it. A case
+that raises is a row with its ``error``; so is every case of a task whose workers died
+``allowed-failures`` times (``KilledWorker``).
 
 The sweep folder holds ``sweep.json`` (what ran: fingerprint of the case set, the package
 version, the checked sweep), ``SWEEP.toml`` (the user's file as given) and ``results/``. A folder
@@ -261,7 +262,7 @@ def run_sweep(sweep: Sweep, out: str | Path, options: EngineOptions = EngineOpti
                 if group is None:
                     return
                 future = client.submit(execute_cases, [c.payload for c in group], version,
-                                       key=f"cases-{group[0].key}", pure=False)
+                                       key=f"case-{group[0].key}", pure=False)
                 in_flight[future.key] = (group, future)
                 completed.add(future)
 
