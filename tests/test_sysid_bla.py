@@ -164,13 +164,13 @@ def test_rig_twin_friction_and_backlash_detected():
     of the drive, its noise sources) driven by a multisine command at its identification
     level: the seat pan's nonlinear distortion stands far above the noise, on the excited and
     on the odd detection lines."""
-    from design.plants import build_plant
+    from design.plants import build_plant, simulate
 
     plant = build_plant("rig-twin")
     sig = multisine_realisations((0.5, 20.0), 4.0, 4, 4, plant.fs_hz,
                                  rms=plant.identification_command_rms, grid="odd-odd", seed=3)
     u = sig.channels["u"]
-    pan = plant.simulate(np.zeros_like(u), u, seed=4)[:, plant.sensor_index("seat_pan")]
+    pan = simulate(plant, np.zeros_like(u), u, seed=4)[:, plant.sensor_index("seat_pan")]
     result = best_linear_approximation(u, pan, plant.fs_hz,
                                        design_from_header(sig.settings, "twin"))
     summary = distortion_summary(result, 0)

@@ -16,6 +16,7 @@ import numpy as np
 
 from design.plants import Plant
 from design.plants.shaker_table import actual_base, actual_base_multichannel
+from design.plants.simulation import simulate
 from seatbase.errors import InputError
 from sysid.fir import fit_percent, identify_fir
 from sysid.mimo import identify_mimo_fir
@@ -38,14 +39,14 @@ def identify_paths(plant: Plant, error_sensor: str, taps: int, seed: int):
     idx = plant.sensor_index(error_sensor)
     u = plant.identification_command_rms * rng.standard_normal(n)
     at_rest = actual_base(plant, np.zeros(n), int(seed) + 1)  # the table's floor, if any
-    outputs = plant.simulate(at_rest, u, seed=int(seed) + 1)
+    outputs = simulate(plant, at_rest, u, seed=int(seed) + 1)
     y = outputs[:, idx]
     s_taps = identify_fir(u, y, taps)
     by_sensor = {name: (s_taps if k == idx else identify_fir(u, outputs[:, k], taps))
                  for k, name in enumerate(plant.sensor_names)}
     b = actual_base(plant, plant.identification_base_rms * rng.standard_normal(n),
                     int(seed) + 2)  # what the reference accelerometer on the table measures
-    yp = plant.simulate(b, np.zeros(n), seed=int(seed) + 2)[:, idx]
+    yp = simulate(plant, b, np.zeros(n), seed=int(seed) + 2)[:, idx]
     p_taps = identify_fir(b, yp, taps)
 
     def fir_out(x, h):
@@ -82,13 +83,13 @@ def identify_multichannel_paths(plant: Plant, error_sensors, taps: int, seed: in
     n_cmd, n_base = len(plant.command_names), len(plant.base_names)
     u = plant.identification_command_rms * rng.standard_normal((n, n_cmd))
     at_rest = actual_base_multichannel(plant, np.zeros((n, n_base)), int(seed) + 1)
-    y = plant.simulate(at_rest, u, seed=int(seed) + 1)[:, idx]
+    y = simulate(plant, at_rest, u, seed=int(seed) + 1)[:, idx]
     s_taps, _ = identify_mimo_fir([(u, y)], taps)
     levels = plant.description.get("identification_base_rms", {})
     scale = np.array([float(levels.get(name, plant.identification_base_rms))
                       for name in plant.base_names])
     b = actual_base_multichannel(plant, scale * rng.standard_normal((n, n_base)),
                                  int(seed) + 2)
-    yp = plant.simulate(b, np.zeros((n, n_cmd)), seed=int(seed) + 2)[:, idx]
+    yp = simulate(plant, b, np.zeros((n, n_cmd)), seed=int(seed) + 2)[:, idx]
     p_taps, _ = identify_mimo_fir([(b, yp)], taps)
     return s_taps, p_taps
