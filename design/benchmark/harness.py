@@ -223,8 +223,6 @@ def closed_loop(case: BenchmarkCase, ctrl, errors: tuple[str, ...], path: np.nda
     on, commands, trace, probed = run_closed_loop_probed(
         ctrl, plant, pstate, base, frequency, reference, [plant.sensor_index(s) for s in errors],
         case.switch_on, probe, record=record, record_every=TRACE_EVERY, path=path)
-    if case.multichannel:
-        trace = np.zeros((0, 0))
     return on, commands, trace, probed, pstate
 
 

@@ -69,6 +69,9 @@ class Controller:
         self.state = self.initial_state.copy()
         self.weights_range = (int(weights[0]), int(weights[1]))
         self._document = document
+        # buffers of the (1, 1) step, so that a sample allocates nothing
+        self._error_1, self._reference_1, self._command_1 = np.zeros(1), np.zeros(1), np.zeros(1)
+        self._no_reference = np.zeros(0)
         if kind.channels == "multi":
             self.channel_names = _channel_names(document, self.channel_counts, where)
 
@@ -114,11 +117,14 @@ class Controller:
         if self.channel_counts != (1, 1):
             raise InputError(f"controller {self.name}: has {self.channel_counts[0]} errors and "
                              f"{self.channel_counts[1]} commands (use step_multichannel)")
-        r = np.zeros(0) if reference is None else np.array([float(reference)])
-        out = np.zeros(1)
-        self.kernel(self.state, self.params, np.array([float(error)]), r,
-                    _NAN if frequency_hz is None else float(frequency_hz), out)
-        return float(out[0])
+        r = self._no_reference
+        if reference is not None:
+            r = self._reference_1
+            r[0] = reference
+        self._error_1[0] = error
+        self.kernel(self.state, self.params, self._error_1, r,
+                    _NAN if frequency_hz is None else float(frequency_hz), self._command_1)
+        return float(self._command_1[0])
 
     def step_multichannel(self, errors, reference=None, frequency_hz: float | None = None
                           ) -> np.ndarray:
